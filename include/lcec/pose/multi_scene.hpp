@@ -17,13 +17,13 @@
 #include <functional>
 #include <limits>
 #include <string>
-#include <thread>
 #include <tuple>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/se3.hpp"
+#include "lcec/detail/parallel.hpp"
 #include "lcec/pose/gauss_newton.hpp"
 #include "lcec/pose/pnp_ransac.hpp"
 #include "lcec/pose/robust_cost.hpp"
@@ -157,26 +157,6 @@ std::vector<Scalar> scene_depth_factors(const SceneCorrespondences<Scalar>& scen
     for (std::size_t k = 0; k < members.size(); ++k) factors[members[k]] = view_factors[k];
   }
   return factors;
-}
-
-/// Runs `work(i)` for i in [0, n) on up to `num_threads` threads (0: hardware concurrency).
-/// Each index is handled by exactly one call, so writing to slot i needs no locking.
-template <class Work>
-void parallel_for(std::size_t n, int num_threads, const Work& work) {
-  std::size_t threads = num_threads > 0 ? static_cast<std::size_t>(num_threads) : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min(threads, n);
-  if (threads <= 1) {
-    for (std::size_t i = 0; i < n; ++i) work(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  pool.reserve(threads);
-  for (std::size_t t = 0; t < threads; ++t) {
-    pool.emplace_back([&, t] {
-      for (std::size_t i = t; i < n; i += threads) work(i);
-    });
-  }
-  for (auto& thread : pool) thread.join();
 }
 
 }  // namespace detail
