@@ -9,15 +9,29 @@
 /// Columns: "brute" = build the full distance matrix + dense mutual_minima; "stored" = dense
 /// mutual_minima on a prebuilt matrix; "grid" = mutual_nearest_within; ratio = brute / grid.
 /// Quality: number of matches, and whether both results are identical (pairs and costs).
+///
+/// Second section: DPCM corner matching (Eq. 6 cost + mutual minima, lcec/matching/corner_matching.hpp),
+/// lcec::match_corners (one nanoflann k-d tree over the camera corners, sparse mutual minima)
+/// against the brute force (lcec::corner_cost_matrix_brute_force + dense lcec::mutual_minima).
+/// Data: n camera corners uniform in 1242 x 375, each with 2K = 4 polygon-like neighbour
+/// vertices (angles sorted around the corner, 8-40 px away) and an 11x11 patch of a uniform
+/// random grey image; n virtual corners = the camera corners (and their neighbours) moved by
+/// U[-2, 2) px, shuffled, with their own patches from the same image; default options
+/// (12 px radius), L(A) = 200 px; n = 500, 2000, 5000 per side; seed 0. Features are built
+/// before timing. Columns: "brute" and "k-d tree" times, ratio = brute / k-d tree, matches
+/// of each, and whether both results are identical (pairs and costs).
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <vector>
 
+#include "lcec/core/image.hpp"
 #include "lcec/core/random.hpp"
+#include "lcec/matching/corner_matching.hpp"
 #include "lcec/matching/mutual_minimum.hpp"
 
 namespace {
@@ -57,6 +71,64 @@ bool same(const std::vector<lcec::MatchPair>& x, const std::vector<lcec::MatchPa
   return true;
 }
 
+/// Corner cost + mutual minima: k-d tree path vs dense brute force. Returns true when every
+/// size gives identical results.
+bool bench_corner_matching() {
+  constexpr int kWidth = 1242, kHeight = 375;
+  constexpr double kLengthScale = 200.0;
+  const lcec::CornerMatchOptions options;  // 12 px radius, 11x11 patches
+  lcec::Random image_rng(0);
+  lcec::Image<float> image(kWidth, kHeight);
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x) image(x, y) = static_cast<float>(image_rng.uniform(0.0, 255.0));
+
+  std::printf("\nbench_matching: corner cost (Eq. 6) + mutual minima, %dx%d, 2K = 4 neighbours, %dx%d patches, radius %g px\n", kWidth,
+              kHeight, options.patch_size, options.patch_size, options.search_radius_px);
+  std::printf("%6s | %11s %13s | %7s | %8s %8s %6s | %10s\n", "n", "brute [ms]", "k-d tree [ms]", "ratio", "matches", "(brute)", "equal",
+              "candidates");
+  bool all_equal = true;
+  for (const int n : {500, 2000, 5000}) {
+    lcec::Random rng(0);
+    std::vector<lcec::Corner> camera, virt;
+    for (int k = 0; k < n; ++k) {
+      lcec::Corner c;
+      c.point = Eigen::Vector2f(static_cast<float>(rng.uniform(0.0, kWidth)), static_cast<float>(rng.uniform(0.0, kHeight)));
+      double angles[4];
+      for (double& a : angles) a = rng.uniform(0.0, 6.283185307179586);
+      std::sort(angles, angles + 4);
+      for (const double a : angles) {
+        const double r = rng.uniform(8.0, 40.0);
+        c.neighbours.push_back(c.point + Eigen::Vector2f(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a))));
+      }
+      c.mask = k / 8;
+      camera.push_back(c);
+    }
+    const auto jitter = [&] { return Eigen::Vector2f(static_cast<float>(rng.uniform(-2.0, 2.0)), static_cast<float>(rng.uniform(-2.0, 2.0))); };
+    for (const lcec::Corner& c : camera) {
+      lcec::Corner v = c;
+      v.point += jitter();
+      for (auto& e : v.neighbours) e += jitter();
+      virt.push_back(v);
+    }
+    for (std::size_t k = virt.size(); k > 1; --k) std::swap(virt[k - 1], virt[rng.below(static_cast<std::uint32_t>(k))]);
+    const auto camera_f = lcec::corner_features(camera, image, options.patch_size);
+    const auto virtual_f = lcec::corner_features(virt, image, options.patch_size);
+
+    std::vector<lcec::MatchPair> slow, fast;
+    const int slow_repeats = n <= 2000 ? 11 : 5;
+    const double t_slow = median_ms(slow_repeats, [&] {
+      slow = lcec::mutual_minima(lcec::corner_cost_matrix_brute_force(virtual_f, camera_f, kLengthScale, options), options.max_cost);
+    });
+    const double t_fast = median_ms(51, [&] { fast = lcec::match_corners(virtual_f, camera_f, kLengthScale, options); });
+    const std::size_t n_candidates = lcec::corner_candidates(virtual_f, camera_f, kLengthScale, options).size();
+    const bool equal = same(slow, fast);
+    all_equal = all_equal && equal;
+    std::printf("%6d | %11.3f %13.3f | %6.1fx | %8zu %8zu %6s | %10zu\n", n, t_slow, t_fast, t_slow / t_fast, fast.size(), slow.size(),
+                equal ? "yes" : "NO", n_candidates);
+  }
+  return all_equal;
+}
+
 }  // namespace
 
 int main() {
@@ -92,5 +164,6 @@ int main() {
                 slow.size(), equal ? "yes" : "NO", t_slow / t_fast);
   }
   std::printf("goal: grid <= 0.6 ms at 2000 x 2400 (issue: stored matrix 6.6 ms, nanoflann 0.6 ms, grid 0.2 ms)\n");
-  return all_equal ? 0 : 1;
+  const bool corners_equal = bench_corner_matching();
+  return all_equal && corners_equal ? 0 : 1;
 }
