@@ -25,6 +25,7 @@ foreach(name test_se3 test_metrics test_camera test_image test_point_traits test
 endforeach()
 
 lcec_add_test(test_random lcec::lcec)
+lcec_add_test(test_parallel lcec::lcec)
 lcec_add_test(test_ransac lcec::lcec)
 lcec_add_test(test_pnp_ransac lcec::lcec)
 lcec_add_test(test_multi_scene lcec::lcec)
