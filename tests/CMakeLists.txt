@@ -38,6 +38,7 @@ lcec_add_test(test_scene_discriminator lcec::lcec)
 lcec_add_test(test_mutual_minimum lcec::lcec)
 lcec_add_test(test_similarity2d lcec::lcec)
 lcec_add_test(test_corner_matching lcec::lcec)
+lcec_add_test(test_dpcm lcec::lcec)
 lcec_add_test(test_mask_matching lcec::lcec)
 
 if(LCEC_WITH_IO)

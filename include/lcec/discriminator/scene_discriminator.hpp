@@ -127,6 +127,27 @@ inline Image<float> normalise_depth_map(const Image<float>& depth) {
   return out;
 }
 
+/// Throws InvalidArgument naming `caller` when `image` is not the camera's size.
+template <class Camera>
+void check_image_size(const Image<Rgb8>& image, const Camera& camera, const char* caller) {
+  if (image.width() != camera.width() || image.height() != camera.height()) {
+    throw InvalidArgument(std::string(caller) + ": image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
+                          " but the camera is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+  }
+}
+
+/// The depth estimator's answer for `image`, checked to be one channel of the image's size.
+template <class DepthEstimator>
+Image<float> estimate_depth(const DepthEstimator& depth_estimator, const Image<Rgb8>& image, const char* caller) {
+  Image<float> estimated = depth_estimator(image);
+  if (estimated.width() != image.width() || estimated.height() != image.height() || estimated.channels() != 1) {
+    throw InvalidArgument(std::string(caller) + ": the depth estimator returned a " + std::to_string(estimated.width()) + "x" +
+                          std::to_string(estimated.height()) + "x" + std::to_string(estimated.channels()) + " image, expected " +
+                          std::to_string(image.width()) + "x" + std::to_string(image.height()) + "x1");
+  }
+  return estimated;
+}
+
 template <class Scalar>
 std::vector<Isometry3<Scalar>> place_views(int n, const Isometry3<Scalar>& T_center_lidar, const DiscriminatorOptions& options) {
   if (options.counts.strategy == ViewCountStrategy::fov_ratio) return yawed_views(n, T_center_lidar);
@@ -149,10 +170,7 @@ SceneDiscrimination<typename Camera::scalar> scene_discriminator(const Cloud& cl
   check_depth_estimator<DepthEstimator>();
   options.validate();
   using S = typename Camera::scalar;
-  if (image.width() != camera.width() || image.height() != camera.height()) {
-    throw InvalidArgument("scene_discriminator: image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
-                          " but the camera is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
-  }
+  detail::check_image_size(image, camera, "scene_discriminator");
   SceneDiscrimination<S> result;
 
   // Camera side.
@@ -160,12 +178,7 @@ SceneDiscrimination<typename Camera::scalar> scene_discriminator(const Cloud& cl
   result.camera_rgb_segments = detail::segment_with_corners(segmenter, rgb, ImageKind::camera_rgb, options.corners);
   result.camera_rgb = feature_density<S>(result.camera_rgb_segments.masks, result.camera_rgb_segments.corner_counts);
   if constexpr (!std::is_same_v<DepthEstimator, NoDepthEstimator>) {
-    const Image<float> estimated = depth_estimator(image);
-    if (estimated.width() != image.width() || estimated.height() != image.height() || estimated.channels() != 1) {
-      throw InvalidArgument("scene_discriminator: the depth estimator returned a " + std::to_string(estimated.width()) + "x" +
-                            std::to_string(estimated.height()) + "x" + std::to_string(estimated.channels()) + " image, expected " +
-                            std::to_string(image.width()) + "x" + std::to_string(image.height()) + "x1");
-    }
+    const Image<float> estimated = detail::estimate_depth(depth_estimator, image, "scene_discriminator");
     result.camera_depth_segments =
         detail::segment_with_corners(segmenter, detail::normalise_depth_map(estimated), ImageKind::camera_depth, options.corners);
     result.camera_depth = feature_density<S>(result.camera_depth_segments.masks, result.camera_depth_segments.corner_counts);
