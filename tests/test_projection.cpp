@@ -541,4 +541,25 @@ TEST_CASE_TEMPLATE("lidar edges: a depth step gives the foreground points of the
   lcec::EdgeOptions bad;
   bad.min_jump = -1;
   CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }), "min_jump"));
+  bad = lcec::EdgeOptions{};
+  bad.max_horizontal_gap_px = -1;
+  CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }),
+                             "max_horizontal_gap_px"));
+
+  // Points every 3rd column (two empty pixels between them, as on a real scan's rows): the
+  // step is found with the default gap of 2, and not when only adjacent pixels are compared.
+  Cloud<S> columns;
+  for (const auto& p : cloud) {
+    const S u = S(32) * p.x() / p.z() + S(31.5);
+    if (static_cast<int>(std::lround(double(u))) % 3 == 1) columns.push_back(p);
+  }
+  const lcec::VirtualView<S> sparse_columns = lcec::render(columns, camera, lcec::Isometry3<S>::Identity());
+  lcec::EdgeOptions adjacent_only;
+  adjacent_only.densify = false;
+  adjacent_only.max_horizontal_gap_px = 0;
+  CHECK(lcec::lidar_edge_points(sparse_columns, adjacent_only).empty());
+  adjacent_only.max_horizontal_gap_px = 2;
+  const std::vector<lcec::EdgePoint<S>> gap_edges = lcec::lidar_edge_points(sparse_columns, adjacent_only);
+  REQUIRE(gap_edges.size() == 48u);
+  for (const auto& e : gap_edges) CHECK(e.pixel.x() == S(40));  // the first foreground column (40 % 3 == 1)
 }

@@ -2,9 +2,10 @@
 /// \file
 /// LiDAR edge points from a virtual view (DESIGN.md §4 "Dense edge alignment").
 ///
-/// On the (optionally densified) depth image, every pair of horizontally adjacent filled
-/// pixels (x, y), (x + 1, y) whose depths differ by more than
-/// max(relative_jump * z_fg, min_jump) — z_fg the nearer (foreground) depth — marks an edge.
+/// On the (optionally densified) depth image, every pair of horizontally consecutive filled
+/// pixels (x0, y), (x1, y) — at most `max_horizontal_gap_px` empty pixels between them, since a
+/// scan's points are often 2–3 px apart along a row — whose depths differ by more than
+/// max(relative_jump * z_fg, min_jump), z_fg the nearer (foreground) depth, marks an edge.
 /// The foreground pixel's point is kept: its index from the index map; when the foreground
 /// pixel was filled by densification (index -1), the nearest pixel of the same column within
 /// densify.max_gap_px holding a point of depth compatible with it (relative difference <
@@ -30,6 +31,9 @@ struct EdgeOptions {
   double relative_jump = 0.1;
   /// Absolute lower bound of the jump threshold, metres.
   double min_jump = 0.3;
+  /// Largest run of empty pixels between two filled pixels of a row that are still compared.
+  /// On KITTI's front view, 0 finds ~110 edge points a frame, 2 the ~400 of DESIGN §4.
+  int max_horizontal_gap_px = 2;
   /// Densify the depth image (densify_depth) before looking for jumps.
   bool densify = true;
   DensifyOptions densify_options{};
@@ -40,6 +44,9 @@ struct EdgeOptions {
     }
     if (!std::isfinite(min_jump) || !(min_jump >= 0)) {
       throw InvalidArgument("EdgeOptions::min_jump must be finite and >= 0, got " + std::to_string(min_jump));
+    }
+    if (max_horizontal_gap_px < 0) {
+      throw InvalidArgument("EdgeOptions::max_horizontal_gap_px must be >= 0, got " + std::to_string(max_horizontal_gap_px));
     }
     densify_options.validate();
   }
@@ -78,14 +85,20 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
   };
 
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x + 1 < w; ++x) {
-      const float a = depth(x, y), b = depth(x + 1, y);
-      if (!(a > 0) || !(b > 0)) continue;
-      const float fg = std::min(a, b);
-      const double threshold = std::max(options.relative_jump * fg, options.min_jump);
-      if (!(std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold)) continue;
-      const int p = source_pixel(a < b ? x : x + 1, y);
-      if (p >= 0) chosen[static_cast<std::size_t>(p)] = 1;
+    int previous = -1;  // last filled column of this row
+    for (int x = 0; x < w; ++x) {
+      const float b = depth(x, y);
+      if (!(b > 0)) continue;
+      if (previous >= 0 && x - previous - 1 <= options.max_horizontal_gap_px) {
+        const float a = depth(previous, y);
+        const float fg = std::min(a, b);
+        const double threshold = std::max(options.relative_jump * fg, options.min_jump);
+        if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
+          const int p = source_pixel(a < b ? previous : x, y);
+          if (p >= 0) chosen[static_cast<std::size_t>(p)] = 1;
+        }
+      }
+      previous = x;
     }
   }
 
