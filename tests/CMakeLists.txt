@@ -43,6 +43,7 @@ lcec_add_test(test_mask_matching lcec::lcec)
 
 if(LCEC_WITH_IO)
   lcec_add_test(test_projection_kitti lcec::io)
+  lcec_add_test(test_lidar_edges lcec::io)
   foreach(name test_io_kitti test_io_lidar_bin test_io_pcd test_io_json test_io_image test_overlay)
     lcec_add_test(${name} lcec::io)
   endforeach()
