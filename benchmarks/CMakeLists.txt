@@ -1,6 +1,6 @@
 # Benchmarks print accuracy and time together; with OpenCV / Ceres installed they also run
 # the peer on the same data and print the ratio. They are never run by ctest.
-find_package(OpenCV QUIET COMPONENTS core calib3d)
+find_package(OpenCV QUIET COMPONENTS core calib3d imgproc)
 find_package(Ceres QUIET)
 
 function(lcec_add_benchmark name)
@@ -35,4 +35,9 @@ if(LCEC_WITH_IO)
   lcec_add_benchmark(bench_dpcm)
   target_link_libraries(bench_dpcm PRIVATE lcec::io)
   target_compile_definitions(bench_dpcm PRIVATE LCEC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+endif()
+lcec_add_benchmark(bench_alignment_edges)
+if(LCEC_WITH_IO)
+  target_link_libraries(bench_alignment_edges PRIVATE lcec::io)
+  target_compile_definitions(bench_alignment_edges PRIVATE LCEC_BENCH_HAVE_IO LCEC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endif()

@@ -44,6 +44,7 @@
 #include <utility>
 #include <vector>
 
+#include "lcec/alignment/image_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/point_traits.hpp"
@@ -269,17 +270,10 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
 /// image_edges' convention (see the file comment). Throws InvalidArgument for bins < 1 or a
 /// zero or non-finite tangent.
 inline int orientation_bin(const Eigen::Vector2d& tangent, int bins) {
-  if (bins < 1) throw InvalidArgument("orientation_bin: bins must be >= 1, got " + std::to_string(bins));
   if (!tangent.allFinite() || tangent.squaredNorm() == 0) {
     throw InvalidArgument("orientation_bin: tangent must be finite and non-zero");
   }
-  constexpr double kPi = 3.14159265358979323846;
-  double a = std::atan2(tangent.x(), -tangent.y()) * (180.0 / kPi);  // normal (-ty, tx)
-  if (a < 0) a += 180.0;
-  if (a >= 180.0) a -= 180.0;
-  const double width = 180.0 / bins;
-  const int bin = static_cast<int>(std::floor((a + 0.5 * width) / width));
-  return bin % bins;
+  return gradient_orientation_bin(-tangent.y(), tangent.x(), bins);  // the normal (-ty, tx)
 }
 
 }  // namespace lcec
