@@ -18,6 +18,7 @@
 #include "lcec/core/se3.hpp"
 #include "lcec/pose/multi_scene.hpp"
 #include "lcec/projection/layout.hpp"
+#include "synthetic_scene.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -25,130 +26,28 @@ namespace {
 using lcec::test::contains;
 using lcec::test::message_of;
 
-const lcec::PinholeCamerad kCamera(450.0, 450.0, 319.5, 199.5, 640, 400);
-
-/// A fronto-parallel rectangle of the LiDAR frame: the plane x = `x`, y in [y0, y1], z in
-/// [z0, z1], of uniform albedo.
-struct Rectangle {
-  double x, y0, y1, z0, z1;
-  double albedo;
-  lcec::Rgb8 tint;  // a mild per-rectangle colour, scaled by the albedo
-};
-
-const std::vector<Rectangle>& rectangles() {
-  // Laid out so that no two overlap in the camera or the LiDAR view, and all keep > 20 px
-  // from where the LiDAR's elevation range ends in the image (v ~ 120 and ~ 320): pixel
-  // boxes at the true pose, roughly A u 123-235 v 171-284, B u 263-357 v 162-237,
-  // C u 454-544 v 207-290, D u 407-494 v 155-185, E u 38-106 v 159-211, F u 287-352 v 257-296.
-  static const std::vector<Rectangle> r = {
-      {8.0, 1.5, 3.5, -1.5, 0.5, 0.80, {255, 235, 225}},    // A
-      {12.0, -1.0, 1.5, -1.0, 1.0, 0.50, {230, 250, 255}},  // B
-      {6.0, -3.0, -1.8, -1.2, -0.1, 0.90, {255, 255, 235}},  // C
-      {18.0, -7.0, -3.5, 0.6, 1.8, 0.30, {240, 255, 240}},  // D
-      {20.0, 9.5, 12.5, -0.5, 1.8, 0.65, {255, 240, 255}},  // E
-      {14.0, -1.0, 1.0, -3.0, -1.8, 0.20, {250, 250, 250}}, // F
-  };
-  return r;
+/// The scene of tests/synthetic_scene.hpp with its defaults: six rectangles (A-F) in front of
+/// a background plane at 30 m, a dense LiDAR (azimuth -45..45 deg in 0.08 deg steps,
+/// elevation -15..10 deg in 0.1 deg steps) and a 640x400 camera 0.27 m ahead of it.
+const lcec::test::SyntheticScene& scene() {
+  static const lcec::test::SyntheticScene s;
+  return s;
 }
 
-// The background plane. With the camera 0.27 m ahead of the LiDAR the camera sees some of
-// it that the LiDAR does not (its shadow beside the near rectangles, up to ~9 px wide beside
-// C at 6 m): the virtual view has holes there, as real ones do.
-constexpr double kBackgroundX = 30.0;
-constexpr double kBackgroundAlbedo = 0.05;
+const lcec::PinholeCamerad kCamera = scene().camera;
 
-struct Hit {
-  double s = std::numeric_limits<double>::infinity();  // ray parameter
-  double albedo = 0;
-  int rectangle = -1;  // -1: background, -2: nothing
-};
-
-/// Nearest hit of the ray o + s d (LiDAR frame, s > 0) with the rectangles and the background.
-Hit cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
-  Hit hit;
-  hit.rectangle = -2;
-  if (!(d.x() > 1e-9)) return hit;
-  for (std::size_t i = 0; i < rectangles().size(); ++i) {
-    const Rectangle& r = rectangles()[i];
-    const double s = (r.x - o.x()) / d.x();
-    if (!(s > 0) || s >= hit.s) continue;
-    const Eigen::Vector3d p = o + s * d;
-    if (p.y() < r.y0 || p.y() > r.y1 || p.z() < r.z0 || p.z() > r.z1) continue;
-    hit.s = s;
-    hit.albedo = r.albedo;
-    hit.rectangle = static_cast<int>(i);
-  }
-  if (hit.rectangle == -2) {
-    hit.s = (kBackgroundX - o.x()) / d.x();
-    hit.albedo = kBackgroundAlbedo;
-    hit.rectangle = -1;
-  }
-  return hit;
-}
-
-/// A dense scanning LiDAR at the origin: azimuth -45..45 deg in 0.08 deg steps, elevation
-/// -15..10 deg in 0.15 deg steps (~188k rays), nearest hit per ray, intensity = albedo.
 const std::vector<lcec::PointXYZI>& lidar_cloud() {
-  static const std::vector<lcec::PointXYZI> cloud = [] {
-    std::vector<lcec::PointXYZI> points;
-    const double deg = EIGEN_PI / 180.0;
-    for (int e = 0; e <= 250; ++e) {
-      const double elevation = (-15.0 + 0.1 * e) * deg;
-      for (int a = 0; a <= 1125; ++a) {
-        const double azimuth = (-45.0 + 0.08 * a) * deg;
-        const Eigen::Vector3d d(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
-        const Hit hit = cast(Eigen::Vector3d::Zero(), d);
-        if (hit.rectangle == -2) continue;
-        const Eigen::Vector3d p = hit.s * d;
-        points.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), static_cast<float>(hit.albedo)});
-      }
-    }
-    return points;
-  }();
+  static const std::vector<lcec::PointXYZI> cloud = scene().lidar_cloud();
   return cloud;
 }
 
 /// Ground truth: a small offset and a 0.5 deg rotation after the front-facing rotation.
-lcec::Isometry3<double> true_pose() {
-  lcec::Isometry3<double> offset = lcec::Isometry3<double>::Identity();
-  offset.linear() = Eigen::AngleAxisd(0.5 * EIGEN_PI / 180.0, Eigen::Vector3d(1.0, -2.0, 0.5).normalized()).toRotationMatrix();
-  offset.translation() = Eigen::Vector3d(0.06, -0.08, -0.27);
-  return offset * lcec::front_facing_rotation<double>();
-}
+lcec::Isometry3<double> true_pose() { return scene().T_camera_lidar; }
 
-/// The camera's view of the scene: grey = albedo (mildly tinted) and the camera-frame depth,
-/// one ray per pixel centre.
-struct CameraRender {
-  lcec::Image<lcec::Rgb8> image;
-  lcec::Image<float> depth;
-};
+using lcec::test::CameraRender;
 
 const CameraRender& camera_render() {
-  static const CameraRender render = [] {
-    CameraRender out{lcec::Image<lcec::Rgb8>(kCamera.width(), kCamera.height()), lcec::Image<float>(kCamera.width(), kCamera.height())};
-    const lcec::Isometry3<double> T = true_pose();
-    const Eigen::Matrix3d R_lidar_camera = T.linear().transpose();
-    const Eigen::Vector3d centre = -(R_lidar_camera * T.translation());
-    for (int v = 0; v < kCamera.height(); ++v) {
-      for (int u = 0; u < kCamera.width(); ++u) {
-        const Eigen::Vector3d ray_camera = kCamera.unproject(Eigen::Vector2d(u, v));  // z = 1
-        const Hit hit = cast(centre, R_lidar_camera * ray_camera);
-        lcec::Rgb8 colour{0, 0, 0};
-        float depth = 100.0f;  // nothing hit: far
-        if (hit.rectangle != -2) {
-          const lcec::Rgb8 tint = hit.rectangle >= 0 ? rectangles()[static_cast<std::size_t>(hit.rectangle)].tint : lcec::Rgb8{255, 255, 255};
-          const auto channel = [&](std::uint8_t t) {
-            return static_cast<std::uint8_t>(std::lround(std::clamp(hit.albedo * t, 0.0, 255.0)));
-          };
-          colour = lcec::Rgb8{channel(tint.r), channel(tint.g), channel(tint.b)};
-          depth = static_cast<float>(hit.s * ray_camera.z());
-        }
-        out.image(u, v) = colour;
-        out.depth(u, v) = depth;
-      }
-    }
-    return out;
-  }();
+  static const CameraRender render = scene().render_camera();
   return render;
 }
 

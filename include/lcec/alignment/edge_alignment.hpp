@@ -1,0 +1,581 @@
+#pragma once
+/// \file
+/// Dense edge alignment, the coarse stage (DESIGN.md §4 "Dense edge alignment"; not in the
+/// paper): LiDAR depth-discontinuity points of every scene against the distance transforms
+/// of the camera images' Canny edges, searched globally with multiple hypotheses, then
+/// refined by Levenberg–Marquardt with a shrinking truncation.
+///
+///  - Cost at a pose T_camera_lidar: the mean over all edge points of all frames of
+///    min(DT_b(pi(T p)), tau), b the point's orientation bin. A point that falls outside the
+///    image or behind the camera costs its frame's *neutral* value, the mean of min(DT_b, tau)
+///    over the image: charging tau instead rewards poses that push points out of view (one
+///    prototype run drifted 2.9 m backwards).
+///  - Search: (1) a rotation grid around the start (left rotations keep the camera centre),
+///    scored at a coarse pyramid level with a wide tau, optionally with far points only
+///    (where translation barely matters); (2) the best rotations, suppressed to differ by more
+///    than a separation, each with a camera-centre grid, keeping the best few per rotation;
+///    (3) each hypothesis refined by LM on the truncated squared residual with tau shrinking
+///    20 -> 10 -> 5 -> 3 px, steps capped, the camera centre boxed around the start's;
+///    (4) the hypothesis of lowest cost at the selection tau wins.
+///  - Every grid cell and hypothesis is independent: they run in parallel and are merged in
+///    index order, so the result is the same at any thread count.
+///  - `EdgeAlignmentTerm` is the same residual for `refine_pose` (pose/gauss_newton.hpp), so
+///    the joint refinement can add dense edge terms to the reprojection terms.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lcec/alignment/distance_transform.hpp"
+#include "lcec/alignment/image_edges.hpp"
+#include "lcec/alignment/lidar_edges.hpp"
+#include "lcec/core/camera.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/core/image.hpp"
+#include "lcec/core/se3.hpp"
+#include "lcec/detail/parallel.hpp"
+
+namespace lcec {
+
+struct EdgeAlignmentOptions {
+  CannyOptions canny{};
+  int levels = 3;  ///< image pyramid levels: 1, 1/2, 1/4
+  LidarEdgeOptions lidar{};
+
+  // (1) rotation grid
+  double rotation_range_deg = 10.0;  ///< +- this about each camera axis
+  double rotation_step_deg = 2.0;
+  int rotation_level = 2;            ///< pyramid level the grid is scored at
+  double rotation_tau_px = 40.0;
+  /// When > 0, the rotation grid is scored with the points beyond this range only (at least
+  /// `far_min_points` of them, else the farthest that many): translation barely moves them.
+  double far_range_m = 0.0;
+  int far_min_points = 100;
+  int keep_rotations = 10;
+  double rotation_separation_deg = 1.5;
+
+  // (2) camera-centre grid per kept rotation
+  double translation_range_m = 1.0;
+  double translation_step_m = 0.25;
+  int translation_level = 2;
+  double translation_tau_px = 40.0;
+  int keep_per_rotation = 2;
+
+  // (3) refinement
+  std::vector<double> tau_schedule_px{20.0, 10.0, 5.0, 3.0};
+  int iterations_per_tau = 30;
+  double max_step_deg = 2.0;
+  double max_step_m = 0.2;
+  double centre_box_m = 1.2;  ///< camera centre within +- this (per axis) of the start's
+
+  // (4) selection
+  double selection_tau_px = 3.0;
+
+  /// false: no grids, only the refinement from the start (a local alignment).
+  bool global_search = true;
+  int num_threads = 0;  ///< 0 = hardware concurrency
+
+  void validate() const {
+    canny.validate();
+    if (canny.orientation_bins > 32) throw InvalidArgument("EdgeAlignmentOptions::canny.orientation_bins must be <= 32");
+    lidar.validate();
+    const auto positive = [](double v, const char* name) {
+      if (!(v > 0) || !std::isfinite(v)) throw InvalidArgument(std::string("EdgeAlignmentOptions::") + name + " must be finite and > 0");
+    };
+    const auto non_negative = [](double v, const char* name) {
+      if (!(v >= 0) || !std::isfinite(v)) throw InvalidArgument(std::string("EdgeAlignmentOptions::") + name + " must be finite and >= 0");
+    };
+    if (levels < 1 || levels > 6) throw InvalidArgument("EdgeAlignmentOptions::levels must be in [1, 6], got " + std::to_string(levels));
+    non_negative(rotation_range_deg, "rotation_range_deg");
+    positive(rotation_step_deg, "rotation_step_deg");
+    positive(rotation_tau_px, "rotation_tau_px");
+    non_negative(far_range_m, "far_range_m");
+    non_negative(translation_range_m, "translation_range_m");
+    positive(translation_step_m, "translation_step_m");
+    positive(translation_tau_px, "translation_tau_px");
+    positive(max_step_deg, "max_step_deg");
+    positive(max_step_m, "max_step_m");
+    positive(centre_box_m, "centre_box_m");
+    positive(selection_tau_px, "selection_tau_px");
+    non_negative(rotation_separation_deg, "rotation_separation_deg");
+    if (rotation_level < 0 || rotation_level >= levels) throw InvalidArgument("EdgeAlignmentOptions::rotation_level must be in [0, levels)");
+    if (translation_level < 0 || translation_level >= levels) {
+      throw InvalidArgument("EdgeAlignmentOptions::translation_level must be in [0, levels)");
+    }
+    if (keep_rotations < 1) throw InvalidArgument("EdgeAlignmentOptions::keep_rotations must be >= 1");
+    if (keep_per_rotation < 1) throw InvalidArgument("EdgeAlignmentOptions::keep_per_rotation must be >= 1");
+    if (far_min_points < 1) throw InvalidArgument("EdgeAlignmentOptions::far_min_points must be >= 1");
+    if (iterations_per_tau < 0) throw InvalidArgument("EdgeAlignmentOptions::iterations_per_tau must be >= 0");
+    if (tau_schedule_px.empty()) throw InvalidArgument("EdgeAlignmentOptions::tau_schedule_px must not be empty");
+    for (const double tau : tau_schedule_px) positive(tau, "tau_schedule_px[]");
+    if (rotation_range_deg / rotation_step_deg > 50 || translation_range_m / translation_step_m > 50) {
+      throw InvalidArgument("EdgeAlignmentOptions: a grid has more than 101 steps per axis (range / step > 50)");
+    }
+    if (num_threads < 0) throw InvalidArgument("EdgeAlignmentOptions::num_threads must be >= 0");
+  }
+};
+
+/// The camera side of one frame: per pyramid level and orientation bin, the distance field
+/// of the edges (sampled in full-resolution pixels), and the distribution of its values that
+/// gives the frame's neutral value for any tau in O(1).
+struct ImageEdgePyramid {
+  int width = 0, height = 0, bins = 0;
+  std::vector<std::vector<DistanceField>> fields;  ///< [level][bin]
+  std::vector<int> edge_pixels;                    ///< per level
+  static constexpr double kNeutralBinPx = 0.25;
+  static constexpr double kNeutralMax = 64.0;
+  static constexpr std::size_t kNeutralBins = 256;  // kNeutralMax / kNeutralBinPx
+
+  /// Prefix sums over the DT values of one (level, bin), in kNeutralBinPx-wide bins of
+  /// min(DT, kNeutralMax): count, sum of d and sum of d^2 below each bin edge.
+  struct Distribution {
+    std::array<double, kNeutralBins + 1> count{}, sum{}, sum2{};
+  };
+  std::vector<std::vector<Distribution>> distributions;  ///< [level][bin]
+
+  /// Mean over the image of min(DT, tau)^power (power 1 or 2) at `level` for `bin`: the cost
+  /// of a point that cannot be seen. Values are taken at their bin's centre, so it is exact to
+  /// kNeutralBinPx / 2.
+  double neutral(int level, int bin, double tau, int power) const {
+    const Distribution& d = distributions[static_cast<std::size_t>(level)][static_cast<std::size_t>(bin)];
+    const double n = d.count[kNeutralBins];
+    if (!(n > 0)) return power == 2 ? tau * tau : tau;
+    const auto k = static_cast<std::size_t>(std::clamp(tau / kNeutralBinPx, 0.0, static_cast<double>(kNeutralBins)));
+    const double below = power == 2 ? d.sum2[k] : d.sum[k];
+    const double above = (n - d.count[k]) * (power == 2 ? tau * tau : tau);
+    return (below + above) / n;
+  }
+};
+
+/// Canny edges, oriented distance transforms and neutral-value histograms of `grey` (values
+/// in [0, 1]) at every pyramid level. Throws InvalidArgument for an empty image or bad options.
+inline ImageEdgePyramid image_edge_pyramid(const Image<float>& grey, const EdgeAlignmentOptions& options = {}) {
+  options.validate();
+  if (grey.empty() || grey.channels() != 1) throw InvalidArgument("image_edge_pyramid: the grey image must be non-empty with 1 channel");
+  ImageEdgePyramid pyramid;
+  pyramid.width = grey.width();
+  pyramid.height = grey.height();
+  pyramid.bins = options.canny.orientation_bins;
+  Image<float> level_image = grey;
+  for (int level = 0; level < options.levels; ++level) {
+    if (level > 0) level_image = downsample2(level_image);
+    const EdgeMap edges = canny(level_image, options.canny);
+    pyramid.edge_pixels.push_back(edges.count);
+    std::vector<Image<float>> dts = oriented_distance_transforms(edges);
+    const double scale = std::ldexp(1.0, level);
+    std::vector<DistanceField> fields;
+    std::vector<ImageEdgePyramid::Distribution> distributions;
+    for (Image<float>& dt : dts) {
+      std::array<double, ImageEdgePyramid::kNeutralBins> histogram{};
+      for (std::size_t i = 0; i < dt.size(); ++i) {
+        const double d = std::min(static_cast<double>(dt.data()[i]) * scale, ImageEdgePyramid::kNeutralMax - 1e-9);
+        histogram[static_cast<std::size_t>(d / ImageEdgePyramid::kNeutralBinPx)] += 1.0;
+      }
+      ImageEdgePyramid::Distribution distribution;
+      for (std::size_t k = 0; k < ImageEdgePyramid::kNeutralBins; ++k) {
+        const double centre = (static_cast<double>(k) + 0.5) * ImageEdgePyramid::kNeutralBinPx;
+        distribution.count[k + 1] = distribution.count[k] + histogram[k];
+        distribution.sum[k + 1] = distribution.sum[k] + histogram[k] * centre;
+        distribution.sum2[k + 1] = distribution.sum2[k] + histogram[k] * centre * centre;
+      }
+      distributions.push_back(distribution);
+      fields.push_back(DistanceField{std::move(dt), scale});
+    }
+    pyramid.fields.push_back(std::move(fields));
+    pyramid.distributions.push_back(std::move(distributions));
+  }
+  return pyramid;
+}
+
+/// One scene prepared for alignment.
+template <class Scalar>
+struct EdgeFrame {
+  LidarEdges<Scalar> lidar;
+  std::vector<int> bins;  ///< per edge point, the orientation bin of its edge normal
+  ImageEdgePyramid image;
+  std::size_t size() const noexcept { return bins.size(); }
+};
+
+/// LiDAR edges of `cloud` seen from T_view_lidar (the front-facing pose or an initial guess)
+/// and the edge pyramid of `image`. Throws InvalidArgument for an image that is not the
+/// camera's size, an empty or non-finite cloud, or bad options.
+template <class Cloud, class Camera>
+EdgeFrame<typename Camera::scalar> prepare_edge_frame(const Cloud& cloud, const Image<Rgb8>& image, const Camera& camera,
+                                                      const Isometry3<typename Camera::scalar>& T_view_lidar,
+                                                      const EdgeAlignmentOptions& options = {}) {
+  check_camera_model<Camera>();
+  options.validate();
+  if (image.width() != camera.width() || image.height() != camera.height()) {
+    throw InvalidArgument("prepare_edge_frame: image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
+                          " but the camera is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+  }
+  EdgeFrame<typename Camera::scalar> frame;
+  frame.lidar = lidar_edges(cloud, camera, T_view_lidar, options.lidar);
+  for (const auto& direction : frame.lidar.directions) {
+    frame.bins.push_back(orientation_bin(direction.template cast<double>(), options.canny.orientation_bins));
+  }
+  frame.image = image_edge_pyramid(to_grey(image), options);
+  return frame;
+}
+
+namespace detail {
+
+/// Which points of each frame take part (all when `use` is empty for that frame).
+using PointSubsets = std::vector<std::vector<int>>;
+
+/// Mean of min(DT, tau)^power over the chosen points of all frames at T (neutral value for
+/// points that cannot be seen), at pyramid `level`.
+template <class Scalar, class Camera>
+double edge_cost(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_camera_lidar, int level,
+                 double tau, int power, const PointSubsets* subsets = nullptr) {
+  double sum = 0;
+  std::size_t n = 0;
+  const Eigen::Matrix<Scalar, 3, 3> R = T_camera_lidar.linear();
+  const Eigen::Matrix<Scalar, 3, 1> t = T_camera_lidar.translation();
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const EdgeFrame<Scalar>& frame = frames[f];
+    std::array<double, 32> neutral{};
+    neutral.fill(-1.0);
+    const auto evaluate = [&](std::size_t i) {
+      const int bin = frame.bins[i];
+      Eigen::Matrix<Scalar, 2, 1> uv;
+      double d = 0;
+      const Eigen::Matrix<Scalar, 3, 1> p = R * frame.lidar.points_lidar[i] + t;
+      if (camera.project(p, uv) &&
+          frame.image.fields[static_cast<std::size_t>(level)][static_cast<std::size_t>(bin)].sample(static_cast<double>(uv.x()),
+                                                                                                    static_cast<double>(uv.y()), d)) {
+        d = std::min(d, tau);
+        sum += power == 2 ? d * d : d;
+      } else {
+        double& value = neutral[static_cast<std::size_t>(bin)];
+        if (value < 0) value = frame.image.neutral(level, bin, tau, power);
+        sum += value;
+      }
+      ++n;
+    };
+    if (subsets != nullptr && !(*subsets)[f].empty()) {
+      for (const int i : (*subsets)[f]) evaluate(static_cast<std::size_t>(i));
+    } else {
+      for (std::size_t i = 0; i < frame.size(); ++i) evaluate(i);
+    }
+  }
+  return n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+}
+
+inline double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const double c = std::clamp(((a.transpose() * b).trace() - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) * 180.0 / 3.14159265358979323846;
+}
+
+/// T with rotation R and camera centre C: t = -R C.
+template <class Scalar>
+Isometry3<Scalar> with_centre(const Eigen::Matrix<Scalar, 3, 3>& R, const Eigen::Matrix<Scalar, 3, 1>& C) {
+  Isometry3<Scalar> T = Isometry3<Scalar>::Identity();
+  T.linear() = R;
+  T.translation() = -R * C;
+  return T;
+}
+
+template <class Scalar>
+Eigen::Matrix<Scalar, 3, 1> camera_centre(const Isometry3<Scalar>& T) {
+  return -T.linear().transpose() * T.translation();
+}
+
+inline std::vector<double> grid_steps(double range, double step) {
+  std::vector<double> steps;
+  const int n = static_cast<int>(std::floor(range / step + 1e-9));
+  for (int k = -n; k <= n; ++k) steps.push_back(k * step);
+  return steps;
+}
+
+}  // namespace detail
+
+/// The truncated edge residual of every point of every frame as a refine_pose term
+/// (pose/gauss_newton.hpp): r_i = min(DT_b(pi(T p_i)), tau) at full resolution, squared
+/// loss, gradient from the bilinear DT through the projection Jacobian, zero at or past tau;
+/// a point that cannot be seen costs the frame's neutral value of min(DT, tau)^2 and adds no
+/// gradient. `weight` scales every residual (to balance against reprojection terms).
+/// Holds pointers: `frames` and `camera` must outlive the term.
+template <class Scalar, class Camera>
+class EdgeAlignmentTerm {
+ public:
+  EdgeAlignmentTerm(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, double tau_px, double weight = 1.0)
+      : frames_(&frames), camera_(&camera), tau_(tau_px), weight_(weight) {
+    if (!(tau_px > 0) || !std::isfinite(tau_px)) throw InvalidArgument("EdgeAlignmentTerm: tau_px must be finite and > 0");
+    if (!(weight > 0) || !std::isfinite(weight)) throw InvalidArgument("EdgeAlignmentTerm: weight must be finite and > 0");
+  }
+
+  template <class S>
+  void accumulate(const Isometry3<S>& T, Eigen::Matrix<S, 6, 6>& JtWJ, Eigen::Matrix<S, 6, 1>& JtWr, S& cost, int& count) const {
+    visit(T, [&](double r, const Eigen::Matrix<double, 1, 6>* J) {
+      cost += static_cast<S>(0.5 * r * r);
+      if (J == nullptr) return;
+      JtWJ += (J->transpose() * *J).template cast<S>();
+      JtWr += (J->transpose() * r).template cast<S>();
+      ++count;
+    });
+  }
+
+  template <class S>
+  S cost(const Isometry3<S>& T) const {
+    double total = 0;
+    visit(T, [&](double r, const Eigen::Matrix<double, 1, 6>*) { total += 0.5 * r * r; }, false);
+    return static_cast<S>(total);
+  }
+
+ private:
+  template <class S, class Visit>
+  void visit(const Isometry3<S>& T, const Visit& use, bool jacobians = true) const {
+    const Isometry3<Scalar> T_s = T.template cast<Scalar>();
+    for (const EdgeFrame<Scalar>& frame : *frames_) {
+      for (std::size_t i = 0; i < frame.size(); ++i) {
+        const int bin = frame.bins[i];
+        const Eigen::Matrix<Scalar, 3, 1> p = T_s * frame.lidar.points_lidar[i];
+        Eigen::Matrix<Scalar, 2, 1> uv;
+        Eigen::Matrix<Scalar, 2, 6> J_uv;
+        const DistanceField& field = frame.image.fields[0][static_cast<std::size_t>(bin)];
+        double d = 0;
+        Eigen::Vector2d gradient;
+        const bool seen = jacobians ? project_with_jacobian(*camera_, p, uv, J_uv) : camera_->project(p, uv);
+        if (!seen || !field.sample(static_cast<double>(uv.x()), static_cast<double>(uv.y()), d, gradient)) {
+          use(weight_ * std::sqrt(frame.image.neutral(0, bin, tau_, 2)), nullptr);
+          continue;
+        }
+        if (d >= tau_) {
+          use(weight_ * tau_, nullptr);
+          continue;
+        }
+        if (!jacobians) {
+          use(weight_ * d, nullptr);
+          continue;
+        }
+        const Eigen::Matrix<double, 1, 6> J = weight_ * gradient.transpose() * J_uv.template cast<double>();
+        use(weight_ * d, &J);
+      }
+    }
+  }
+
+  const std::vector<EdgeFrame<Scalar>>* frames_;
+  const Camera* camera_;
+  double tau_;
+  double weight_;
+};
+
+template <class Scalar>
+struct EdgeHypothesis {
+  Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();    ///< from the grids
+  Isometry3<Scalar> T_refined = Isometry3<Scalar>::Identity();  ///< after the tau schedule
+  double grid_cost = 0;  ///< mean min(DT, tau) in the translation grid
+  double cost = 0;       ///< mean min(DT, selection tau) at T_refined
+};
+
+template <class Scalar>
+struct EdgeAlignmentResult {
+  bool success = false;
+  Isometry3<Scalar> T_camera_lidar = Isometry3<Scalar>::Identity();
+  double cost = std::numeric_limits<double>::quiet_NaN();  ///< mean min(DT, selection tau) at the result
+  std::vector<EdgeHypothesis<Scalar>> hypotheses;          ///< in search order; the result is the lowest cost
+  int points = 0;                                          ///< LiDAR edge points of all frames
+  double seconds_grids = 0, seconds_refinement = 0;
+  std::string reason;
+  bool ok() const noexcept { return success; }
+};
+
+/// Refines T by LM on the truncated squared edge residual at full resolution with tau
+/// following `options.tau_schedule_px`, steps capped at max_step_deg / max_step_m and the
+/// camera centre kept within centre_box_m (per axis) of `centre_anchor`.
+template <class Scalar, class Camera>
+Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_start,
+                                        const Eigen::Matrix<Scalar, 3, 1>& centre_anchor, const EdgeAlignmentOptions& options) {
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  const double max_angle = options.max_step_deg * 3.14159265358979323846 / 180.0;
+  Isometry3<Scalar> T = T_start;
+  const auto boxed = [&](const Isometry3<Scalar>& candidate) {
+    const Eigen::Matrix<Scalar, 3, 1> C = detail::camera_centre(candidate);
+    const Eigen::Matrix<Scalar, 3, 1> box = Eigen::Matrix<Scalar, 3, 1>::Constant(static_cast<Scalar>(options.centre_box_m));
+    const Eigen::Matrix<Scalar, 3, 1> clamped = C.cwiseMax(centre_anchor - box).cwiseMin(centre_anchor + box);
+    return detail::with_centre<Scalar>(candidate.linear(), clamped);
+  };
+  for (const double tau : options.tau_schedule_px) {
+    const EdgeAlignmentTerm<Scalar, Camera> term(frames, camera, tau);
+    double mu = 1e-3;
+    double current = static_cast<double>(term.template cost<double>(T.template cast<double>()));
+    for (int iteration = 0; iteration < options.iterations_per_tau; ++iteration) {
+      Mat6 JtWJ = Mat6::Zero();
+      Vec6 JtWr = Vec6::Zero();
+      double cost = 0;
+      int count = 0;
+      term.accumulate(T.template cast<double>(), JtWJ, JtWr, cost, count);
+      if (count < 6) break;
+      bool accepted = false;
+      for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
+        Mat6 A = JtWJ;
+        A.diagonal() += mu * JtWJ.diagonal().cwiseMax(1e-9);
+        Vec6 delta = A.ldlt().solve(-JtWr);
+        if (!delta.allFinite()) break;
+        // Caps: scale the whole step so neither part exceeds its bound.
+        const double scale = std::min({1.0, max_angle / std::max(delta.head<3>().norm(), 1e-300),
+                                       options.max_step_m / std::max(delta.tail<3>().norm(), 1e-300)});
+        delta *= scale;
+        const Isometry3<Scalar> candidate = boxed(perturb_left<Scalar>(T, delta.cast<Scalar>()));
+        const double trial = static_cast<double>(term.template cost<double>(candidate.template cast<double>()));
+        if (trial < current) {
+          const double gain = current - trial;
+          T = candidate;
+          accepted = true;
+          mu = std::max(mu / 3.0, 1e-9);
+          if (gain < 1e-9 * current) iteration = options.iterations_per_tau;  // converged at this tau
+          current = trial;
+        } else {
+          mu *= 4.0;
+        }
+      }
+      if (!accepted) break;
+    }
+  }
+  return T;
+}
+
+/// The whole search of DESIGN §4 (or only the refinement with `global_search = false`) over
+/// prepared frames, starting from T_start (the front-facing LiDAR-origin pose or an initial
+/// guess). Never throws for data it cannot align (too few edge points: `reason`); throws
+/// InvalidArgument for bad options or frames whose image size is not the camera's.
+template <class Scalar, class Camera>
+EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_start,
+                                        const EdgeAlignmentOptions& options = {}) {
+  check_camera_model<Camera>();
+  options.validate();
+  EdgeAlignmentResult<Scalar> result;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    if (frames[f].image.width != camera.width() || frames[f].image.height != camera.height() ||
+        frames[f].image.fields.size() < static_cast<std::size_t>(options.levels)) {
+      throw InvalidArgument("align_edges: frames[" + std::to_string(f) + "] was prepared for another image size or fewer pyramid levels");
+    }
+    result.points += static_cast<int>(frames[f].size());
+  }
+  if (result.points < 6) {
+    result.reason = "only " + std::to_string(result.points) + " LiDAR edge points in all frames; the edge alignment needs at least 6";
+    result.T_camera_lidar = T_start;
+    return result;
+  }
+  using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+  const Vec3 centre_start = detail::camera_centre(T_start);
+  const double deg = 3.14159265358979323846 / 180.0;
+  const auto t0 = std::chrono::steady_clock::now();
+
+  std::vector<Isometry3<Scalar>> starts;
+  std::vector<double> start_costs;
+  if (!options.global_search) {
+    starts.push_back(T_start);
+    start_costs.push_back(0.0);
+  } else {
+    // (1) Rotation grid, left rotations about the camera centre, scored with far points when asked.
+    detail::PointSubsets far;
+    if (options.far_range_m > 0) {
+      far.resize(frames.size());
+      for (std::size_t f = 0; f < frames.size(); ++f) {
+        std::vector<int> order(frames[f].size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+        const auto& range = frames[f].lidar.range;
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return range[static_cast<std::size_t>(a)] > range[static_cast<std::size_t>(b)]; });
+        for (const int i : order) {
+          if (static_cast<double>(range[static_cast<std::size_t>(i)]) > options.far_range_m ||
+              static_cast<int>(far[f].size()) < options.far_min_points) {
+            far[f].push_back(i);
+          }
+        }
+        std::sort(far[f].begin(), far[f].end());
+      }
+    }
+    const std::vector<double> angles = detail::grid_steps(options.rotation_range_deg, options.rotation_step_deg);
+    const std::size_t na = angles.size();
+    std::vector<Mat3> rotations;
+    for (std::size_t a = 0; a < na; ++a) {
+      for (std::size_t b = 0; b < na; ++b) {
+        for (std::size_t c = 0; c < na; ++c) {
+          const Vec3 omega(static_cast<Scalar>(angles[a] * deg), static_cast<Scalar>(angles[b] * deg), static_cast<Scalar>(angles[c] * deg));
+          rotations.push_back(so3_exp<Scalar>(omega) * T_start.linear());
+        }
+      }
+    }
+    std::vector<double> rotation_cost(rotations.size());
+    detail::parallel_for(rotations.size(), options.num_threads, [&](std::size_t k) {
+      rotation_cost[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(rotations[k], centre_start), options.rotation_level,
+                                           options.rotation_tau_px, 1, far.empty() ? nullptr : &far);
+    });
+    std::vector<std::size_t> order(rotations.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rotation_cost[a] < rotation_cost[b]; });
+    std::vector<Mat3> kept;
+    for (const std::size_t k : order) {
+      bool distinct = true;
+      for (const Mat3& R : kept) {
+        if (detail::rotation_angle_deg(R.template cast<double>(), rotations[k].template cast<double>()) <= options.rotation_separation_deg) {
+          distinct = false;
+          break;
+        }
+      }
+      if (distinct) kept.push_back(rotations[k]);
+      if (static_cast<int>(kept.size()) == options.keep_rotations) break;
+    }
+
+    // (2) Camera-centre grid per kept rotation.
+    const std::vector<double> offsets = detail::grid_steps(options.translation_range_m, options.translation_step_m);
+    std::vector<Vec3> centres;
+    for (const double x : offsets) {
+      for (const double y : offsets) {
+        for (const double z : offsets) centres.push_back(centre_start + Vec3(static_cast<Scalar>(x), static_cast<Scalar>(y), static_cast<Scalar>(z)));
+      }
+    }
+    std::vector<double> grid(kept.size() * centres.size());
+    detail::parallel_for(grid.size(), options.num_threads, [&](std::size_t k) {
+      grid[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(kept[k / centres.size()], centres[k % centres.size()]),
+                                  options.translation_level, options.translation_tau_px, 1);
+    });
+    for (std::size_t r = 0; r < kept.size(); ++r) {
+      std::vector<std::size_t> cells(centres.size());
+      for (std::size_t k = 0; k < cells.size(); ++k) cells[k] = k;
+      const auto cost_of = [&](std::size_t k) { return grid[r * centres.size() + k]; };
+      std::stable_sort(cells.begin(), cells.end(), [&](std::size_t a, std::size_t b) { return cost_of(a) < cost_of(b); });
+      for (int k = 0; k < options.keep_per_rotation && k < static_cast<int>(cells.size()); ++k) {
+        starts.push_back(detail::with_centre<Scalar>(kept[r], centres[cells[static_cast<std::size_t>(k)]]));
+        start_costs.push_back(cost_of(cells[static_cast<std::size_t>(k)]));
+      }
+    }
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+
+  // (3) Refine every hypothesis; (4) select at the selection tau.
+  result.hypotheses.resize(starts.size());
+  detail::parallel_for(starts.size(), options.num_threads, [&](std::size_t k) {
+    EdgeHypothesis<Scalar>& h = result.hypotheses[k];
+    h.T_start = starts[k];
+    h.grid_cost = start_costs[k];
+    h.T_refined = refine_edge_alignment(frames, camera, starts[k], centre_start, options);
+    h.cost = detail::edge_cost(frames, camera, h.T_refined, 0, options.selection_tau_px, 1);
+  });
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < result.hypotheses.size(); ++k) {
+    if (result.hypotheses[k].cost < result.hypotheses[best].cost) best = k;
+  }
+  result.T_camera_lidar = result.hypotheses[best].T_refined;
+  result.cost = result.hypotheses[best].cost;
+  result.success = std::isfinite(result.cost);
+  if (!result.success) result.reason = "the edge cost is not finite at any hypothesis";
+  const auto t2 = std::chrono::steady_clock::now();
+  result.seconds_grids = std::chrono::duration<double>(t1 - t0).count();
+  result.seconds_refinement = std::chrono::duration<double>(t2 - t1).count();
+  return result;
+}
+
+}  // namespace lcec
