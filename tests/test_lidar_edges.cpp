@@ -81,13 +81,55 @@ Vec4<S> clutter(int u, int v) {
 constexpr Rect kCentre{-1.03, 0.97, -0.6, 0.6, 5.0};
 
 template <class S>
+// The foreground points themselves (centre_on_gap off), so that they can be compared with the
+// cloud; the centring has its own test.
 lcec::LidarEdgeOptions options_with_margin(int margin) {
   lcec::LidarEdgeOptions o;
   o.margin_px = margin;
+  o.centre_on_gap = false;
   return o;
 }
 
 }  // namespace
+
+TEST_CASE_TEMPLATE("lidar_edges: centre_on_gap moves an edge point to the middle of a gapped jump, at its depth", S, float, double) {
+  const auto camera = real_camera<S>();
+  const lcec::Isometry3<S> T = lcec::front_facing_rotation<S>();
+  lcec::LidarEdgeOptions options = options_with_margin<S>(kMargin);
+  lcec::LidarEdgeOptions centring = options;
+  centring.centre_on_gap = true;
+
+  // One ray per pixel: foreground and background pixels are adjacent, nothing moves.
+  const Cloud<S> dense = scene<S>(kCentre);
+  const lcec::LidarEdges<S> dense_foreground = lcec::lidar_edges(dense, camera, T, options);
+  const lcec::LidarEdges<S> dense_centred = lcec::lidar_edges(dense, camera, T, centring);
+  REQUIRE(dense_centred.size() == 48u);
+  for (std::size_t k = 0; k < dense_centred.size(); ++k) CHECK(dense_centred.points_lidar[k] == dense_foreground.points_lidar[k]);
+
+  // Every 3rd view column only: two empty pixels across each jump. The left side's first
+  // foreground column is 81 (background 78), the right side's last is 117 (background 120).
+  Cloud<S> sparse;
+  for (const auto& p : dense) {
+    Eigen::Matrix<S, 2, 1> uv;
+    if (camera.project(T * Eigen::Matrix<S, 3, 1>(p.template head<3>()), uv) &&
+        static_cast<int>(std::lround(double(uv.x()))) % 3 == 0) {
+      sparse.push_back(p);
+    }
+  }
+  const lcec::LidarEdges<S> foreground = lcec::lidar_edges(sparse, camera, T, options);
+  const lcec::LidarEdges<S> centred = lcec::lidar_edges(sparse, camera, T, centring);
+  REQUIRE(centred.size() == foreground.size());
+  REQUIRE(centred.size() > 0u);
+  for (std::size_t k = 0; k < centred.size(); ++k) {
+    const double u = double(foreground.pixels[k].x()) - kMargin;  // real-camera column
+    const double expected = u < 80 ? u - 1.5 : u + 1.5;           // halfway to the background column
+    const Eigen::Matrix<S, 3, 1> p_view = T * centred.points_lidar[k];
+    const Eigen::Matrix<S, 3, 1> f_view = T * foreground.points_lidar[k];
+    CHECK(double(p_view.z()) == doctest::Approx(double(f_view.z())).epsilon(1e-5));  // same depth
+    CHECK(double(centred.pixels[k].x()) - kMargin == doctest::Approx(expected).epsilon(1e-4));
+    CHECK(double(centred.pixels[k].y()) == doctest::Approx(double(foreground.pixels[k].y())).epsilon(1e-4));
+  }
+}
 
 TEST_CASE_TEMPLATE("lidar_edges: a rectangle before a wall gives its two vertical sides, vertical directions, linearity 1", S, float,
                    double) {

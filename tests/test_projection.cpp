@@ -542,7 +542,7 @@ TEST_CASE_TEMPLATE("lidar edges: a depth step gives the foreground points of the
   bad.min_jump = -1;
   CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }), "min_jump"));
   bad = lcec::EdgeOptions{};
-  bad.max_horizontal_gap_px = -1;
+  bad.max_horizontal_gap_px = -2;
   CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }),
                              "max_horizontal_gap_px"));
 

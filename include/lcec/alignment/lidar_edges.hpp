@@ -71,6 +71,9 @@ struct LidarEdgeOptions {
   double min_linearity = 0.0;
   /// When > 0 and the linearity filter keeps fewer, lower the threshold to keep this many (>= 0).
   int min_points = 0;
+  /// Move each edge point to the column halfway to the background pixel across its jump when
+  /// empty pixels separate them (where the silhouette is); off keeps the foreground point.
+  bool centre_on_gap = true;
 
   void validate() const {
     if (margin_px < 0 || margin_px > 10000) {
@@ -187,6 +190,23 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
       std::advance(it, found[k].index - position);
       position = found[k].index;
       points[k] = point_xyz<Scalar>(*it);
+    }
+  }
+  if (options.centre_on_gap) {
+    // The silhouette lies between the foreground pixel and the background pixel across the
+    // jump: when empty pixels separate them (the scan is sparser than the pixels: 1-2 px on
+    // KITTI, ~7 on nuScenes), keeping the foreground point biases every edge inward by up to
+    // the scan's azimuth step. Move the point, at its depth, to the column halfway between the
+    // two. Adjacent pixels (a scan denser than the pixels) leave the silhouette inside the
+    // foreground pixel: no move.
+    const Isometry3<Scalar> T_lidar_view = T_view_lidar.inverse();
+    for (std::size_t k = 0; k < n; ++k) {
+      if (std::abs(found[k].background_x - found[k].pixel.x()) <= Scalar(1)) continue;
+      const Vec3 pv = T_view_lidar * points[k];
+      Vec2 q;
+      if (!view_camera.project(pv, q)) continue;
+      q.x() = (found[k].pixel.x() + found[k].background_x) / Scalar(2);
+      points[k] = T_lidar_view * (view_camera.unproject(q) * pv.z());
     }
   }
 

@@ -10,9 +10,11 @@
 /// pixel was filled by densification (index -1), the nearest pixel of the same column within
 /// densify.max_gap_px holding a point of depth compatible with it (relative difference <
 /// densify.max_relative_jump) is used instead, and the edge is dropped when there is none.
-/// Each point is reported once, in row-major order of its pixel.
+/// Each point is reported once, in row-major order of its pixel, with the column of the
+/// pixel across its jump: the true silhouette lies between the two pixels.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -32,8 +34,11 @@ struct EdgeOptions {
   /// Absolute lower bound of the jump threshold, metres.
   double min_jump = 0.3;
   /// Largest run of empty pixels between two filled pixels of a row that are still compared.
-  /// On KITTI's front view, 0 finds ~110 edge points a frame, 2 the ~400 of DESIGN §4.
-  int max_horizontal_gap_px = 2;
+  /// On KITTI's front view, 0 finds ~110 edge points a frame, 2 the ~300-400 of DESIGN §4.
+  /// -1 (the default) sets it from the view: 1.5 times the median run of empty pixels
+  /// between consecutive points of a row in the index map, at least 2 — a 32-beam scan seen
+  /// with fx = 1266 (nuScenes) has its points ~7 px apart, and a fixed 2 px finds nothing.
+  int max_horizontal_gap_px = -1;
   /// Densify the depth image (densify_depth) before looking for jumps.
   bool densify = true;
   DensifyOptions densify_options{};
@@ -45,8 +50,9 @@ struct EdgeOptions {
     if (!std::isfinite(min_jump) || !(min_jump >= 0)) {
       throw InvalidArgument("EdgeOptions::min_jump must be finite and >= 0, got " + std::to_string(min_jump));
     }
-    if (max_horizontal_gap_px < 0) {
-      throw InvalidArgument("EdgeOptions::max_horizontal_gap_px must be >= 0, got " + std::to_string(max_horizontal_gap_px));
+    if (max_horizontal_gap_px < -1) {
+      throw InvalidArgument("EdgeOptions::max_horizontal_gap_px must be >= 0, or -1 (automatic), got " +
+                            std::to_string(max_horizontal_gap_px));
     }
     densify_options.validate();
   }
@@ -57,11 +63,35 @@ template <class Scalar>
 struct EdgePoint {
   /// Index of the point in the rendered cloud.
   int index = -1;
+  /// Column of the background pixel across the jump (of the first jump found for this point,
+  /// in row-major order); the same row as `pixel`.
+  Scalar background_x = 0;
   /// Its pixel (integer pixel centre of the index map).
   Eigen::Matrix<Scalar, 2, 1> pixel = Eigen::Matrix<Scalar, 2, 1>::Zero();
   /// Its camera-frame depth, metres.
   Scalar depth = 0;
 };
+
+namespace detail {
+
+/// The automatic max_horizontal_gap_px: 1.5 x the median run of empty pixels between
+/// consecutive points of a row of the index map (the scan's azimuth step in pixels), >= 2.
+inline int automatic_horizontal_gap(const Image<std::int32_t>& index) {
+  std::vector<int> runs;
+  for (int y = 0; y < index.height(); ++y) {
+    int previous = -1;
+    for (int x = 0; x < index.width(); ++x) {
+      if (index(x, y) < 0) continue;
+      if (previous >= 0 && x - previous - 1 < 64) runs.push_back(x - previous - 1);
+      previous = x;
+    }
+  }
+  if (runs.empty()) return 2;
+  std::nth_element(runs.begin(), runs.begin() + static_cast<std::ptrdiff_t>(runs.size() / 2), runs.end());
+  return std::max(2, static_cast<int>(std::ceil(1.5 * runs[runs.size() / 2])));
+}
+
+}  // namespace detail
 
 /// Foreground points of horizontal depth jumps in `view`; see the file comment.
 template <class Scalar>
@@ -70,6 +100,8 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
   const Image<float> depth = options.densify ? densify_depth(view, options.densify_options) : view.depth;
   const int w = depth.width(), h = depth.height();
   std::vector<char> chosen(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
+  std::vector<int> background(chosen.size(), -1);  // per chosen pixel, the column across its jump
+  const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : detail::automatic_horizontal_gap(view.index);
 
   // The pixel holding the point for foreground pixel (x, y), or -1.
   const auto source_pixel = [&](int x, int y) -> int {
@@ -89,13 +121,16 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     for (int x = 0; x < w; ++x) {
       const float b = depth(x, y);
       if (!(b > 0)) continue;
-      if (previous >= 0 && x - previous - 1 <= options.max_horizontal_gap_px) {
+      if (previous >= 0 && x - previous - 1 <= max_gap) {
         const float a = depth(previous, y);
         const float fg = std::min(a, b);
         const double threshold = std::max(options.relative_jump * fg, options.min_jump);
         if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
           const int p = source_pixel(a < b ? previous : x, y);
-          if (p >= 0) chosen[static_cast<std::size_t>(p)] = 1;
+          if (p >= 0 && !chosen[static_cast<std::size_t>(p)]) {
+            chosen[static_cast<std::size_t>(p)] = 1;
+            background[static_cast<std::size_t>(p)] = a < b ? x : previous;
+          }
         }
       }
       previous = x;
@@ -108,6 +143,7 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     EdgePoint<Scalar> e;
     const int x = p % w, y = p / w;
     e.index = view.index(x, y);
+    e.background_x = static_cast<Scalar>(background[static_cast<std::size_t>(p)]);
     e.pixel = Eigen::Matrix<Scalar, 2, 1>(static_cast<Scalar>(x), static_cast<Scalar>(y));
     e.depth = static_cast<Scalar>(view.depth(x, y));
     edges.push_back(e);
