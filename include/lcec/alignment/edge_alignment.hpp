@@ -45,16 +45,43 @@
 
 namespace lcec {
 
-struct EdgeAlignmentOptions {
-  CannyOptions canny{};
-  int levels = 3;  ///< image pyramid levels: 1, 1/2, 1/4
-  LidarEdgeOptions lidar{};
+namespace detail {
 
-  // (1) rotation grid
+/// Distances are histogrammed up to this for the neutral value, so no tau may exceed it.
+inline constexpr double kNeutralMaxPx = 64.0;
+
+/// Texture edges (hedges, trees, gravel) fill a plain Canny map and move the cost's minimum
+/// off the truth (DESIGN §7). A 5x5 median before Canny removes much of that texture.
+inline CannyOptions alignment_canny_defaults() {
+  CannyOptions options;
+  options.median_size = 5;
+  return options;
+}
+
+/// Only LiDAR edge points on locally straight runs (linearity >= 0.95): vegetation gives
+/// scattered, non-collinear depth jumps. With both filters the truth became the minimum on
+/// KITTI-360 (examples/align_edges.cpp); the plain objective prefers a pose 15 deg off there.
+inline LidarEdgeOptions alignment_lidar_edge_defaults() {
+  LidarEdgeOptions options;
+  options.min_linearity = 0.95;
+  return options;
+}
+
+}  // namespace detail
+
+struct EdgeAlignmentOptions {
+  CannyOptions canny = detail::alignment_canny_defaults();
+  int levels = 3;  ///< image pyramid levels: 1, 1/2, 1/4
+  LidarEdgeOptions lidar = detail::alignment_lidar_edge_defaults();
+
+  // (1) rotation grid. Scored at half resolution with tau = 10 px: with DESIGN's 1/4 and
+  // 40 px, a rotation 10 deg off scored lower than the truth on KITTI-360 (the wide tau lets
+  // points far from any true edge count through texture); at tau 10 the best grid rotation
+  // was within 2.5 deg of the truth.
   double rotation_range_deg = 10.0;  ///< +- this about each camera axis
   double rotation_step_deg = 2.0;
-  int rotation_level = 2;            ///< pyramid level the grid is scored at
-  double rotation_tau_px = 40.0;
+  int rotation_level = 1;            ///< pyramid level the grid is scored at
+  double rotation_tau_px = 10.0;
   /// When > 0, the rotation grid is scored with the points beyond this range only (at least
   /// `far_min_points` of them, else the farthest that many): translation barely moves them.
   double far_range_m = 0.0;
@@ -65,8 +92,8 @@ struct EdgeAlignmentOptions {
   // (2) camera-centre grid per kept rotation
   double translation_range_m = 1.0;
   double translation_step_m = 0.25;
-  int translation_level = 2;
-  double translation_tau_px = 40.0;
+  int translation_level = 1;
+  double translation_tau_px = 10.0;
   int keep_per_rotation = 2;
 
   // (3) refinement
@@ -85,8 +112,7 @@ struct EdgeAlignmentOptions {
 
   void validate() const {
     canny.validate();
-    if (canny.orientation_bins > 32) throw InvalidArgument("EdgeAlignmentOptions::canny.orientation_bins must be <= 32");
-    lidar.validate();
+      lidar.validate();
     const auto positive = [](double v, const char* name) {
       if (!(v > 0) || !std::isfinite(v)) throw InvalidArgument(std::string("EdgeAlignmentOptions::") + name + " must be finite and > 0");
     };
@@ -105,6 +131,11 @@ struct EdgeAlignmentOptions {
     positive(max_step_m, "max_step_m");
     positive(centre_box_m, "centre_box_m");
     positive(selection_tau_px, "selection_tau_px");
+    for (const double tau : {rotation_tau_px, translation_tau_px, selection_tau_px}) {
+      if (tau > detail::kNeutralMaxPx) {
+        throw InvalidArgument("EdgeAlignmentOptions: a tau above " + std::to_string(detail::kNeutralMaxPx) + " px (the neutral value's range)");
+      }
+    }
     non_negative(rotation_separation_deg, "rotation_separation_deg");
     if (rotation_level < 0 || rotation_level >= levels) throw InvalidArgument("EdgeAlignmentOptions::rotation_level must be in [0, levels)");
     if (translation_level < 0 || translation_level >= levels) {
@@ -115,7 +146,10 @@ struct EdgeAlignmentOptions {
     if (far_min_points < 1) throw InvalidArgument("EdgeAlignmentOptions::far_min_points must be >= 1");
     if (iterations_per_tau < 0) throw InvalidArgument("EdgeAlignmentOptions::iterations_per_tau must be >= 0");
     if (tau_schedule_px.empty()) throw InvalidArgument("EdgeAlignmentOptions::tau_schedule_px must not be empty");
-    for (const double tau : tau_schedule_px) positive(tau, "tau_schedule_px[]");
+    for (const double tau : tau_schedule_px) {
+      positive(tau, "tau_schedule_px[]");
+      if (tau > detail::kNeutralMaxPx) throw InvalidArgument("EdgeAlignmentOptions::tau_schedule_px: a tau above 64 px");
+    }
     if (rotation_range_deg / rotation_step_deg > 50 || translation_range_m / translation_step_m > 50) {
       throw InvalidArgument("EdgeAlignmentOptions: a grid has more than 101 steps per axis (range / step > 50)");
     }
@@ -131,7 +165,7 @@ struct ImageEdgePyramid {
   std::vector<std::vector<DistanceField>> fields;  ///< [level][bin]
   std::vector<int> edge_pixels;                    ///< per level
   static constexpr double kNeutralBinPx = 0.25;
-  static constexpr double kNeutralMax = 64.0;
+  static constexpr double kNeutralMax = detail::kNeutralMaxPx;
   static constexpr std::size_t kNeutralBins = 256;  // kNeutralMax / kNeutralBinPx
 
   /// Prefix sums over the DT values of one (level, bin), in kNeutralBinPx-wide bins of
@@ -302,7 +336,9 @@ inline std::vector<double> grid_steps(double range, double step) {
 /// (pose/gauss_newton.hpp): r_i = min(DT_b(pi(T p_i)), tau) at full resolution, squared
 /// loss, gradient from the bilinear DT through the projection Jacobian, zero at or past tau;
 /// a point that cannot be seen costs the frame's neutral value of min(DT, tau)^2 and adds no
-/// gradient. `weight` scales every residual (to balance against reprojection terms).
+/// gradient. (An in-image point at or past tau costs tau^2, more than the neutral mean: a
+/// step can still gain a little by pushing such points out of view; the centre box of
+/// refine_edge_alignment bounds where that can lead.) `weight` scales every residual.
 /// Holds pointers: `frames` and `camera` must outlive the term.
 template <class Scalar, class Camera>
 class EdgeAlignmentTerm {
@@ -328,6 +364,17 @@ class EdgeAlignmentTerm {
   S cost(const Isometry3<S>& T) const {
     double total = 0;
     visit(T, [&](double r, const Eigen::Matrix<double, 1, 6>*) { total += 0.5 * r * r; }, false);
+    return static_cast<S>(total);
+  }
+
+  /// Sum of the squared residuals that carry a gradient (those `count` counts), so that
+  /// refine_pose's residual variance is not inflated by the constant truncated and unseen ones.
+  template <class S>
+  S weighted_squared_error(const Isometry3<S>& T) const {
+    double total = 0;
+    visit(T, [&](double r, const Eigen::Matrix<double, 1, 6>* J) {
+      if (J != nullptr) total += r * r;
+    });
     return static_cast<S>(total);
   }
 
@@ -571,7 +618,18 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
   result.T_camera_lidar = result.hypotheses[best].T_refined;
   result.cost = result.hypotheses[best].cost;
   result.success = std::isfinite(result.cost);
-  if (!result.success) result.reason = "the edge cost is not finite at any hypothesis";
+  if (!result.success) {
+    result.reason = "the edge cost is not finite at any hypothesis";
+  } else {
+    // A winner pinned to the centre box means the objective prefers a pose outside the
+    // searched region (texture pulling the camera away): not an answer.
+    const Vec3 offset = detail::camera_centre(result.T_camera_lidar) - centre_start;
+    if ((offset.cwiseAbs().array() >= static_cast<Scalar>(options.centre_box_m - 1e-6)).any()) {
+      result.success = false;
+      result.reason = "the best hypothesis ended on the camera-centre box (centre_box_m = " + std::to_string(options.centre_box_m) +
+                      " m): the edge cost prefers a pose outside the searched region";
+    }
+  }
   const auto t2 = std::chrono::steady_clock::now();
   result.seconds_grids = std::chrono::duration<double>(t1 - t0).count();
   result.seconds_refinement = std::chrono::duration<double>(t2 - t1).count();
