@@ -3,6 +3,10 @@
 /// Umbrella header of the lcec core (Eigen + nanoflann only). File readers and image
 /// decoding are in <lcec/io.hpp> (target lcec::io).
 
+#include "lcec/alignment/distance_transform.hpp"
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/alignment/image_edges.hpp"
+#include "lcec/alignment/lidar_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/image.hpp"
