@@ -55,6 +55,12 @@ int main() {
         t_image += seconds_since(start);
         points += frames[f].size();
       }
+      if (threads == 0) {
+        // The same preparation through prepare_edge_frames: frames in parallel.
+        const auto start = std::chrono::steady_clock::now();
+        const auto parallel = lcec::prepare_edge_frames(clouds, images, camera, T_start, options);
+        std::printf("  prepare_edge_frames over %zu frames, default threads: %.3f s\n", parallel.size(), seconds_since(start));
+      }
       const auto result = lcec::align_edges(frames, camera, T_start, options);
       const auto error = lcec::calibration_error(result.T_camera_lidar, drive.calibration.T_camera_lidar);
       std::printf("  threads %-7s LiDAR edges %6.3f s | image edges + DTs %6.3f s | grids %6.3f s | LM %6.3f s | total %6.3f s"

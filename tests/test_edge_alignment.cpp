@@ -294,18 +294,33 @@ TEST_CASE("edge alignment rejects bad input") {
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::align_edges(truth_frames(), other, truth()); }), "frames[0]"));
 
   // Frames prepared with fewer pyramid levels than the alignment asks for.
-  lcec::EdgeAlignmentOptions two_levels;
-  two_levels.levels = 2;
-  two_levels.rotation_level = 1;
-  two_levels.translation_level = 1;
-  const Frames shallow = frames_from(truth(), two_levels);
-  REQUIRE(shallow[0].image.fields.size() == 2);
+  lcec::EdgeAlignmentOptions one_level;
+  one_level.levels = 1;
+  one_level.rotation_level = 0;
+  one_level.translation_level = 0;
+  const Frames shallow = frames_from(truth(), one_level);
+  REQUIRE(shallow[0].image.fields.size() == 1);
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::align_edges(shallow, camera(), truth()); }), "fewer pyramid levels"));
   CHECK_NOTHROW(lcec::align_edges(shallow, camera(), truth(), [&] {
-    lcec::EdgeAlignmentOptions local = two_levels;
+    lcec::EdgeAlignmentOptions local = one_level;
     local.global_search = false;
     return local;
   }()));
+
+  // prepare_edge_frames: the same frames as one prepare_edge_frame each, at any thread count;
+  // clouds and images must pair up.
+  const std::vector<std::vector<lcec::PointXYZI>> clouds{cloud(), cloud()};
+  const std::vector<lcec::Image<lcec::Rgb8>> images{image(), image()};
+  lcec::EdgeAlignmentOptions parallel = scene_options();
+  parallel.num_threads = 2;
+  const auto prepared = lcec::prepare_edge_frames(clouds, images, camera(), truth(), parallel);
+  REQUIRE(prepared.size() == 2);
+  for (const auto& frame : prepared) {
+    CHECK(frame.bins == truth_frames()[0].bins);
+    CHECK(frame.lidar.points_lidar == truth_frames()[0].lidar.points_lidar);
+  }
+  const std::vector<lcec::Image<lcec::Rgb8>> one_image{image()};
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::prepare_edge_frames(clouds, one_image, camera(), truth()); }), "2 clouds but 1 images"));
 
   // A scene without depth edges: the background plane alone.
   lcec::test::SyntheticScene flat = scene();

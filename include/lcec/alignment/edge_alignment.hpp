@@ -29,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <utility>
@@ -71,7 +72,7 @@ inline LidarEdgeOptions alignment_lidar_edge_defaults() {
 
 struct EdgeAlignmentOptions {
   CannyOptions canny = detail::alignment_canny_defaults();
-  int levels = 3;  ///< image pyramid levels: 1, 1/2, 1/4
+  int levels = 2;  ///< image pyramid levels: 1, 1/2 (a third, 1/4, only if a grid is scored there)
   LidarEdgeOptions lidar = detail::alignment_lidar_edge_defaults();
 
   // (1) rotation grid. Scored at half resolution with tau = 10 px: with DESIGN's 1/4 and
@@ -258,6 +259,24 @@ EdgeFrame<typename Camera::scalar> prepare_edge_frame(const Cloud& cloud, const 
   }
   frame.image = image_edge_pyramid(to_grey(image), options);
   return frame;
+}
+
+/// prepare_edge_frame for every scene, in parallel (`options.num_threads`), in input order.
+/// `clouds` and `images` are random-access ranges of the same length.
+template <class Clouds, class Images, class Camera>
+std::vector<EdgeFrame<typename Camera::scalar>> prepare_edge_frames(const Clouds& clouds, const Images& images, const Camera& camera,
+                                                                    const Isometry3<typename Camera::scalar>& T_view_lidar,
+                                                                    const EdgeAlignmentOptions& options = {}) {
+  options.validate();
+  if (std::size(clouds) != std::size(images)) {
+    throw InvalidArgument("prepare_edge_frames: " + std::to_string(std::size(clouds)) + " clouds but " + std::to_string(std::size(images)) +
+                          " images");
+  }
+  std::vector<EdgeFrame<typename Camera::scalar>> frames(std::size(clouds));
+  detail::parallel_for(frames.size(), options.num_threads, [&](std::size_t f) {
+    frames[f] = prepare_edge_frame(clouds[f], images[f], camera, T_view_lidar, options);
+  });
+  return frames;
 }
 
 namespace detail {
