@@ -62,9 +62,12 @@ inline CannyOptions alignment_canny_defaults() {
 /// Only LiDAR edge points on locally straight runs (linearity >= 0.95): vegetation gives
 /// scattered, non-collinear depth jumps. With both filters the truth became the minimum on
 /// KITTI-360 (examples/align_edges.cpp); the plain objective prefers a pose 15 deg off there.
+/// At least 40 points a frame are kept (the most linear), or a 32-beam nuScenes frame keeps
+/// none of its ~66; 40 changes nothing on KITTI raw or KITTI-360 (60 broke KITTI-360).
 inline LidarEdgeOptions alignment_lidar_edge_defaults() {
   LidarEdgeOptions options;
   options.min_linearity = 0.95;
+  options.min_points = 40;
   return options;
 }
 
