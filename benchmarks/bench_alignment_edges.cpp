@@ -46,28 +46,13 @@
 #pragma GCC diagnostic pop
 #endif
 
+#include "bench_timing.hpp"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-template <class F>
-double median_ms(int runs, F&& f) {
-  f();  // warm-up
-  std::vector<double> times;
-  times.reserve(static_cast<std::size_t>(runs));
-  for (int r = 0; r < runs; ++r) {
-    const auto t0 = Clock::now();
-    f();
-    const auto t1 = Clock::now();
-    times.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  return median(times);
-}
+using lcec::bench::median_ms;
 
 // Street-like 8-bit image: sky gradient, building blocks with windows, a road with lane
 // markings, poles, and pixel noise / texture patches (fixed seed).

@@ -17,19 +17,11 @@
 #include <string>
 #include <vector>
 
+#include "bench_timing.hpp"
+
 namespace {
 
-template <class F>
-double median_ms(int repeats, F&& f) {
-  std::vector<double> times;
-  for (int k = 0; k < repeats; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::nth_element(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(times.size() / 2), times.end());
-  return times[times.size() / 2];
-}
+using lcec::bench::median_ms;
 
 }  // namespace
 

@@ -34,23 +34,13 @@
 #include "lcec/matching/corner_matching.hpp"
 #include "lcec/matching/mutual_minimum.hpp"
 
+#include "bench_timing.hpp"
+
 namespace {
 
 using Points = std::vector<Eigen::Vector2f>;
 
-template <class F>
-double median_ms(int repeats, F&& f) {
-  f();  // warm-up
-  std::vector<double> times;
-  for (int k = 0; k < repeats; ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    const auto t1 = std::chrono::steady_clock::now();
-    times.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  std::nth_element(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(times.size() / 2), times.end());
-  return times[times.size() / 2];
-}
+using lcec::bench::median_ms;
 
 Eigen::MatrixXd distance_matrix(const Points& a, const Points& b) {
   Eigen::MatrixXd d(static_cast<Eigen::Index>(a.size()), static_cast<Eigen::Index>(b.size()));

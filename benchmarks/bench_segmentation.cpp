@@ -15,7 +15,7 @@
 #include "lcec/core/random.hpp"
 #include "lcec/segmentation/graph_segmenter.hpp"
 
-#ifdef LCEC_HAVE_IO
+#ifdef LCEC_BENCH_HAVE_IO
 #include "lcec/io/image_io.hpp"
 #endif
 
@@ -96,7 +96,7 @@ int main() {
     const int w = 1242, h = 375, repeats = 11;
     lcec::Image<float> rgb;
     std::string rgb_name = "synthetic RGB";
-#ifdef LCEC_HAVE_IO
+#ifdef LCEC_BENCH_HAVE_IO
     const std::string path = std::string(LCEC_DEFAULT_DATA_DIR) + "/kitti_raw_2011_09_26/image_02/data/0000000000.png";
     try {
       rgb = lcec::to_float(lcec::read_image_rgb(path));
