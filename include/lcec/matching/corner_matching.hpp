@@ -151,9 +151,11 @@ inline double struct_similarity(const Eigen::Vector2f& a, const Eigen::Vector2f&
   return w * vec_norm(ax - bx, ay - by) / denominator;
 }
 
-/// Eq. (6) for one pair without input checks (the callers validated everything).
+/// Eq. (6) for one pair without input checks (the callers validated everything). With
+/// `total_only`, terms of weight 0 are not computed (left 0): the total is the same, and the
+/// candidate search saves the patch and neighbour loops that the classical defaults switch off.
 inline CornerCostTerms corner_cost_terms_unchecked(const CornerFeature& v, const CornerFeature& c, double length_scale,
-                                                   const CornerMatchOptions& options) {
+                                                   const CornerMatchOptions& options, bool total_only = false) {
   CornerCostTerms t{};
   const Eigen::Vector2f& c_hat = v.corner.point;
   const Eigen::Vector2f& cc = c.corner.point;
@@ -166,7 +168,9 @@ inline CornerCostTerms corner_cost_terms_unchecked(const CornerFeature& v, const
 
   const auto& ev = v.corner.neighbours;
   const auto& ec = c.corner.neighbours;
-  if (!ev.empty() && !ec.empty()) {
+  if (total_only && options.w == 0.0) {
+    t.neighbours = 0.0;  // every S and the missing-neighbour cost carry the factor w
+  } else if (!ev.empty() && !ec.empty()) {
     // Supplement Eq. (13): H_k = min(S(e_hat_k, e_k), S(e_hat_k, e_mirror(k))), summed over all n = 2K.
     const std::size_t n = ev.size();
     double sum = 0.0;
@@ -185,7 +189,9 @@ inline CornerCostTerms corner_cost_terms_unchecked(const CornerFeature& v, const
   t.structural = t.distance + t.neighbours;
 
   // Eq. (6), textural consistency: mean absolute difference of the normalised b x b patches.
-  t.textural = (v.patch.empty() || c.patch.empty()) ? options.missing_patch_cost : static_cast<double>(patch_mad(v.patch, c.patch));
+  if (!(total_only && options.beta_t == 0.0)) {
+    t.textural = (v.patch.empty() || c.patch.empty()) ? options.missing_patch_cost : static_cast<double>(patch_mad(v.patch, c.patch));
+  }
   t.total = options.beta_s * t.structural + options.beta_t * t.textural;
   return t;
 }
@@ -363,7 +369,7 @@ inline std::vector<MatchPair> corner_candidates(const std::vector<CornerFeature>
     }
     std::sort(cols.begin(), cols.end());
     for (const int j : cols) {
-      const double cost = detail::corner_cost_terms_unchecked(v, camera_corners[static_cast<std::size_t>(j)], length_scale, options).total;
+      const double cost = detail::corner_cost_terms_unchecked(v, camera_corners[static_cast<std::size_t>(j)], length_scale, options, true).total;
       out.push_back(MatchPair{static_cast<int>(i), j, cost});
     }
   }
@@ -387,7 +393,7 @@ inline Eigen::MatrixXd corner_cost_matrix_brute_force(const std::vector<CornerFe
     for (Eigen::Index j = 0; j < n_c; ++j) {
       const CornerFeature& c = camera_corners[static_cast<std::size_t>(j)];
       if (!(detail::point_distance(v.corner.point, c.corner.point) <= radius) || !detail::mask_allowed(allowed, c)) continue;
-      cost(i, j) = detail::corner_cost_terms_unchecked(v, c, length_scale, options).total;
+      cost(i, j) = detail::corner_cost_terms_unchecked(v, c, length_scale, options, true).total;
     }
   }
   return cost;
