@@ -419,10 +419,12 @@ TEST_CASE("lidar_edges on KITTI raw: edge points per frame, and how many have li
     for (const double r : edges.range) far += r > 20 ? 1 : 0;
     MESSAGE("frame " << sequence.frame_ids[f] << ": " << n << " edge points, " << n_straight << " with linearity >= 0.95 (" << far
                      << " of them beyond 20 m)");
-    CHECK(n > 50u);
-    CHECK(n < 1000u);
-    CHECK(n_straight > 0u);
-    CHECK(n_straight < n);
+    // Measured: 313-426 edge points a frame, 80-158 of them with linearity >= 0.95 (DESIGN §4
+    // expects 400-470 and ~100).
+    CHECK(n >= 280u);
+    CHECK(n <= 480u);
+    CHECK(n_straight >= 60u);
+    CHECK(n_straight <= 200u);
     total += n;
     total_straight += n_straight;
   }
