@@ -61,6 +61,9 @@ template <class Scalar>
 struct SceneDiscrimination {
   FeatureDensity<Scalar> camera_rgb, camera_depth, lidar_intensity, lidar_depth;
   SegmentedImage camera_rgb_segments, camera_depth_segments, lidar_intensity_segments, lidar_depth_segments;
+  /// The depth estimator's map normalised to [0, 1] (what camera_depth_segments segmented);
+  /// empty without a DepthEstimator. Kept so that later stages need not run the estimator again.
+  Image<float> camera_depth_map;
   /// Virtual cameras per pathway (n_I, n_D) and their poses T_virtual_lidar.
   int n_intensity = 0, n_depth = 0;
   std::vector<Isometry3<Scalar>> intensity_views, depth_views;
@@ -178,9 +181,8 @@ SceneDiscrimination<typename Camera::scalar> scene_discriminator(const Cloud& cl
   result.camera_rgb_segments = detail::segment_with_corners(segmenter, rgb, ImageKind::camera_rgb, options.corners);
   result.camera_rgb = feature_density<S>(result.camera_rgb_segments.masks, result.camera_rgb_segments.corner_counts);
   if constexpr (!std::is_same_v<DepthEstimator, NoDepthEstimator>) {
-    const Image<float> estimated = detail::estimate_depth(depth_estimator, image, "scene_discriminator");
-    result.camera_depth_segments =
-        detail::segment_with_corners(segmenter, detail::normalise_depth_map(estimated), ImageKind::camera_depth, options.corners);
+    result.camera_depth_map = detail::normalise_depth_map(detail::estimate_depth(depth_estimator, image, "scene_discriminator"));
+    result.camera_depth_segments = detail::segment_with_corners(segmenter, result.camera_depth_map, ImageKind::camera_depth, options.corners);
     result.camera_depth = feature_density<S>(result.camera_depth_segments.masks, result.camera_depth_segments.corner_counts);
     result.depth_pathway = true;
   } else {

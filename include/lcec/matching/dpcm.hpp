@@ -193,21 +193,18 @@ inline void check_masks_inside(const std::vector<Mask>& masks, int width, int he
 /// spatial one), `patch_image` (1 channel, same size) what the textural term compares.
 /// Throws InvalidArgument for images of different sizes, bad options, or a segmenter mask that
 /// is inconsistent or leaves the image.
-template <class Segmenter>
-CameraSide prepare_camera_side(Pathway pathway, const Image<float>& segmenter_input, const Image<float>& patch_image,
-                               const Segmenter& segmenter, const DpcmOptions& options = {}) {
-  check_segmenter<Segmenter>();
+/// The camera side of a pathway from masks already segmented (e.g. the scene
+/// discriminator's, so the image is not segmented twice).
+inline CameraSide camera_side_from_masks(Pathway pathway, std::vector<Mask> masks, const Image<float>& patch_image,
+                                         const DpcmOptions& options = {}) {
   options.validate();
-  if (segmenter_input.width() != patch_image.width() || segmenter_input.height() != patch_image.height() || patch_image.channels() != 1) {
-    throw InvalidArgument("prepare_camera_side: the segmenter input is " + std::to_string(segmenter_input.width()) + "x" +
-                          std::to_string(segmenter_input.height()) + " but the patch image is " + std::to_string(patch_image.width()) +
-                          "x" + std::to_string(patch_image.height()) + "x" + std::to_string(patch_image.channels()) +
-                          " (needs the same size, 1 channel)");
+  if (patch_image.empty() || patch_image.channels() != 1) {
+    throw InvalidArgument("camera_side_from_masks: the patch image must be non-empty with 1 channel");
   }
   CameraSide side;
   side.pathway = pathway;
   side.patch_image = patch_image;
-  side.masks = segmenter(segmenter_input, pathway == Pathway::textural ? ImageKind::camera_rgb : ImageKind::camera_depth);
+  side.masks = std::move(masks);
   detail::check_masks_inside(side.masks, patch_image.width(), patch_image.height(), "the segmenter's camera");
   side.corners = detail::polygon_corner_features(side.masks, patch_image, options);
   side.polygon_corners = static_cast<int>(side.corners.size());
@@ -224,6 +221,21 @@ CameraSide prepare_camera_side(Pathway pathway, const Image<float>& segmenter_in
     side.corners.insert(side.corners.end(), features.begin(), features.end());
   }
   return side;
+}
+
+template <class Segmenter>
+CameraSide prepare_camera_side(Pathway pathway, const Image<float>& segmenter_input, const Image<float>& patch_image,
+                               const Segmenter& segmenter, const DpcmOptions& options = {}) {
+  check_segmenter<Segmenter>();
+  options.validate();
+  if (segmenter_input.width() != patch_image.width() || segmenter_input.height() != patch_image.height() || patch_image.channels() != 1) {
+    throw InvalidArgument("prepare_camera_side: the segmenter input is " + std::to_string(segmenter_input.width()) + "x" +
+                          std::to_string(segmenter_input.height()) + " but the patch image is " + std::to_string(patch_image.width()) +
+                          "x" + std::to_string(patch_image.height()) + "x" + std::to_string(patch_image.channels()) +
+                          " (needs the same size, 1 channel)");
+  }
+  return camera_side_from_masks(pathway, segmenter(segmenter_input, pathway == Pathway::textural ? ImageKind::camera_rgb : ImageKind::camera_depth),
+                                patch_image, options);
 }
 
 /// One virtual view of a pathway, segmented, with the corner features of its masks that trace

@@ -1,0 +1,70 @@
+#pragma once
+// Options of the whole calibration (DESIGN §1): one nested block per stage, each with the
+// stage's own defaults (the paper's values where the paper gives them, measured values where
+// the classical segmenter needs others; the stage headers say which).
+
+#include <string>
+
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/discriminator/scene_discriminator.hpp"
+#include "lcec/matching/dpcm.hpp"
+#include "lcec/pose/multi_scene.hpp"
+
+namespace lcec {
+
+/// What registers the scans before the sparse stage. With a classical segmenter the sparse
+/// stage only confirms the view it is given (DESIGN §7), so the coarse dense stage is what
+/// makes a calibration without a good initial guess possible.
+enum class CoarseStage {
+  global_search,  ///< the edge alignment's grids around the start, then its LM refinement
+  local,          ///< only the edge alignment's LM refinement from the start
+  none,           ///< start DPCM at the initial guess (or the front-facing pose) as it is
+};
+
+inline const char* to_string(CoarseStage stage) noexcept {
+  switch (stage) {
+    case CoarseStage::global_search: return "global_search";
+    case CoarseStage::local: return "local";
+    case CoarseStage::none: return "none";
+  }
+  return "unknown";
+}
+
+struct CalibrationOptions {
+  DiscriminatorOptions discriminator{};
+  CoarseStage coarse = CoarseStage::global_search;
+  EdgeAlignmentOptions edges{};
+  DpcmOptions matching{};
+  MultiSceneOptions pose{};
+  /// DPCM + multi-scene PnP rounds; each round places the virtual views at the previous
+  /// round's estimate (the first at the coarse result).
+  int matching_rounds = 2;
+  /// Weight of the dense edge residuals (EdgeAlignmentTerm at tau = edge_term_tau_px) in the
+  /// joint refinement of Eq. (10); 0 leaves them out.
+  double edge_term_weight = 0.0;
+  double edge_term_tau_px = 3.0;
+  /// Threads for scenes, views and hypotheses; 0 = hardware concurrency. The result is the
+  /// same at any count. Overrides the num_threads of the nested blocks.
+  int num_threads = 0;
+
+  /// Throws InvalidArgument naming the bad field (nested blocks name their own).
+  void validate() const {
+    discriminator.validate();
+    edges.validate();
+    matching.validate();
+    pose.validate();
+    if (matching_rounds < 1) {
+      throw InvalidArgument("CalibrationOptions::matching_rounds must be >= 1, got " + std::to_string(matching_rounds));
+    }
+    if (!(edge_term_weight >= 0) || !std::isfinite(edge_term_weight)) {
+      throw InvalidArgument("CalibrationOptions::edge_term_weight must be finite and >= 0, got " + std::to_string(edge_term_weight));
+    }
+    if (!(edge_term_tau_px > 0) || !std::isfinite(edge_term_tau_px)) {
+      throw InvalidArgument("CalibrationOptions::edge_term_tau_px must be finite and > 0, got " + std::to_string(edge_term_tau_px));
+    }
+    if (num_threads < 0) throw InvalidArgument("CalibrationOptions::num_threads must be >= 0, got " + std::to_string(num_threads));
+  }
+};
+
+}  // namespace lcec

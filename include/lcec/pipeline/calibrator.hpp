@@ -1,0 +1,405 @@
+#pragma once
+// The whole calibration (DESIGN §1): per scene the discriminator (feature densities, view
+// counts), the coarse dense edge alignment over all scenes, then rounds of DPCM at views
+// placed around the current estimate and the multi-view / multi-scene PnP with the joint
+// refinement of Eq. (10).
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/camera.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/core/image.hpp"
+#include "lcec/core/point_traits.hpp"
+#include "lcec/core/se3.hpp"
+#include "lcec/detail/parallel.hpp"
+#include "lcec/discriminator/scene_discriminator.hpp"
+#include "lcec/matching/dpcm.hpp"
+#include "lcec/pipeline/calibration_options.hpp"
+#include "lcec/pose/multi_scene.hpp"
+#include "lcec/projection/ground.hpp"
+#include "lcec/projection/layout.hpp"
+#include "lcec/segmentation/concepts.hpp"
+#include "lcec/segmentation/graph_segmenter.hpp"
+
+namespace lcec {
+
+enum class CalibrationStatus {
+  success,
+  no_scenes,           ///< solve() before any add_scene()
+  coarse_failed,       ///< the dense edge alignment found no registration (reason says why)
+  no_correspondences,  ///< DPCM matched nothing in any scene
+  pose_failed,         ///< the multi-scene PnP found no pose
+};
+
+inline const char* to_string(CalibrationStatus status) noexcept {
+  switch (status) {
+    case CalibrationStatus::success: return "success";
+    case CalibrationStatus::no_scenes: return "no_scenes";
+    case CalibrationStatus::coarse_failed: return "coarse_failed";
+    case CalibrationStatus::no_correspondences: return "no_correspondences";
+    case CalibrationStatus::pose_failed: return "pose_failed";
+  }
+  return "unknown";
+}
+
+/// What one scene gave. add_scene() fills the input fields; solve() the rest.
+template <class Scalar>
+struct SceneReport {
+  int index = -1;
+  std::size_t points = 0;
+  bool initial_guess = false;
+  /// Discriminator (Eq. 2 and 4).
+  FeatureDensity<Scalar> camera_rgb, camera_depth, lidar_intensity, lidar_depth;
+  int n_intensity = 0, n_depth = 0;
+  int edge_points = 0;  ///< LiDAR edge points the coarse stage used
+  /// Of the last matching round: correspondences per pathway and |S_t| (Eq. 9).
+  int textural_correspondences = 0, spatial_correspondences = 0, reliable_correspondences = 0;
+  /// The scene's own PnP failure or the discriminator's note (e.g. spatial pathway off).
+  std::string note;
+};
+
+/// Wall-clock seconds per stage of solve().
+struct StageTimings {
+  double discriminator = 0, edge_preparation = 0, coarse_alignment = 0, matching = 0, pose = 0, total = 0;
+};
+
+template <class Scalar>
+struct CalibrationResult {
+  CalibrationStatus status = CalibrationStatus::no_scenes;
+  std::string reason;
+  Isometry3<Scalar> T_camera_lidar = Isometry3<Scalar>::Identity();
+  /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar; NaN when unknown.
+  Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+  Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began
+  Isometry3<Scalar> T_coarse = Isometry3<Scalar>::Identity();  ///< after the coarse stage
+  double coarse_cost = std::numeric_limits<double>::quiet_NaN();  ///< mean truncated edge distance, px
+  std::vector<SceneReport<Scalar>> scenes;
+  /// Sums over scenes: virtual views per pathway and correspondences of the last round.
+  int n_intensity = 0, n_depth = 0, correspondences = 0;
+  int rounds = 0;  ///< matching rounds that gave a pose
+  StageTimings timings;
+  bool ok() const noexcept { return status == CalibrationStatus::success; }
+};
+
+/// One progress message of solve(): `scene` is -1 for a message about all scenes.
+struct CalibrationProgress {
+  std::string stage;
+  int scene = -1;
+  std::string message;
+};
+
+/// Calibrates T_camera_lidar of one camera from scenes added one by one.
+///   Calibrator<double> calibrator(camera);
+///   for (...) calibrator.add_scene(cloud, image);
+///   const CalibrationResult<double> result = calibrator.solve();
+/// `Segmenter` and `DepthEstimator` follow segmentation/concepts.hpp; without a depth
+/// estimator the spatial pathway is off.
+template <class Scalar = double, class Segmenter = GraphSegmenter, class DepthEstimator = NoDepthEstimator,
+          class Camera = PinholeCamera<Scalar>>
+class Calibrator {
+  static_assert(std::is_same_v<typename Camera::scalar, Scalar>, "Calibrator: Camera::scalar must be the Calibrator's Scalar");
+
+ public:
+  using Progress = std::function<void(const CalibrationProgress&)>;
+
+  explicit Calibrator(const Camera& camera, const CalibrationOptions& options = {}, Segmenter segmenter = {},
+                      DepthEstimator depth_estimator = {})
+      : camera_(camera), options_(options), segmenter_(std::move(segmenter)), depth_estimator_(std::move(depth_estimator)) {
+    check_camera_model<Camera>();
+    check_segmenter<Segmenter>();
+    check_depth_estimator<DepthEstimator>();
+    options_.validate();
+  }
+
+  /// Called during solve() from worker threads (one call at a time) with each stage's news.
+  void set_progress(Progress progress) { progress_ = std::move(progress); }
+
+  /// Stores a copy of the scene. Throws InvalidArgument (naming the scene) for an empty or
+  /// non-finite cloud, an image that is not the camera's size, or a non-finite guess.
+  template <class Cloud>
+  SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image) {
+    return store(cloud, image, std::nullopt);
+  }
+  /// With an initial guess of T_camera_lidar: the discriminator's and the edge stage's views
+  /// of this scene are centred on it, and the first guess given is where the search starts.
+  template <class Cloud>
+  SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image, const Isometry3<Scalar>& initial_guess) {
+    return store(cloud, image, initial_guess);
+  }
+
+  std::size_t size() const noexcept { return scenes_.size(); }
+  const CalibrationOptions& options() const noexcept { return options_; }
+  const Camera& camera() const noexcept { return camera_; }
+
+  /// Runs every stage over the scenes added so far. Never throws for data it cannot
+  /// calibrate: the status and reason say which stage gave up and why.
+  CalibrationResult<Scalar> solve() const;
+
+ private:
+  struct Scene {
+    std::vector<PointXYZI> cloud;
+    Image<Rgb8> image;
+    std::optional<Isometry3<Scalar>> initial_guess;
+  };
+
+  template <class Cloud>
+  SceneReport<Scalar> store(const Cloud& cloud, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess) {
+    const std::string name = "Calibrator::add_scene: scene " + std::to_string(scenes_.size());
+    Scene scene;
+    std::size_t i = 0;
+    for (const auto& p : cloud) {
+      const Eigen::Vector3f xyz = point_xyz<float>(p);
+      if (!xyz.allFinite()) throw InvalidArgument(name + ": cloud point " + std::to_string(i) + " has a non-finite coordinate");
+      scene.cloud.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
+      ++i;
+    }
+    if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
+    detail::check_image_size(image, camera_, name.c_str());
+    if (guess && !guess->matrix().allFinite()) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
+    scene.image = image;
+    scene.initial_guess = guess;
+    scenes_.push_back(std::move(scene));
+    SceneReport<Scalar> report;
+    report.index = static_cast<int>(scenes_.size()) - 1;
+    report.points = scenes_.back().cloud.size();
+    report.initial_guess = guess.has_value();
+    return report;
+  }
+
+  void report(const std::string& stage, int scene, const std::string& message) const {
+    if (!progress_) return;
+    const std::lock_guard<std::mutex> lock(progress_mutex_);
+    progress_(CalibrationProgress{stage, scene, message});
+  }
+
+  Camera camera_;
+  CalibrationOptions options_;
+  Segmenter segmenter_;
+  DepthEstimator depth_estimator_;
+  std::vector<Scene> scenes_;
+  Progress progress_;
+  mutable std::mutex progress_mutex_;
+};
+
+namespace detail {
+
+inline double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace detail
+
+template <class Scalar, class Segmenter, class DepthEstimator, class Camera>
+CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>::solve() const {
+  using Clock = std::chrono::steady_clock;
+  constexpr bool spatial = !std::is_same_v<DepthEstimator, NoDepthEstimator>;
+  const auto t_total = Clock::now();
+  CalibrationResult<Scalar> result;
+  const std::size_t n = scenes_.size();
+  if (n == 0) {
+    result.reason = "no scenes: call add_scene() first";
+    return result;
+  }
+  const int threads = options_.num_threads;
+  result.T_start = front_facing_rotation<Scalar>();
+  for (const Scene& scene : scenes_) {
+    if (scene.initial_guess) {
+      result.T_start = *scene.initial_guess;
+      break;
+    }
+  }
+  const auto centre_of = [&](std::size_t t) -> const Isometry3<Scalar>& {
+    return scenes_[t].initial_guess ? *scenes_[t].initial_guess : result.T_start;
+  };
+  result.scenes.resize(n);
+  for (std::size_t t = 0; t < n; ++t) {
+    result.scenes[t].index = static_cast<int>(t);
+    result.scenes[t].points = scenes_[t].cloud.size();
+    result.scenes[t].initial_guess = scenes_[t].initial_guess.has_value();
+  }
+
+  // 1. Discriminator: densities and view counts; its camera masks are reused by DPCM.
+  auto t_stage = Clock::now();
+  std::vector<SceneDiscrimination<Scalar>> discrimination(n);
+  detail::parallel_for(n, threads, [&](std::size_t t) {
+    discrimination[t] = scene_discriminator(scenes_[t].cloud, scenes_[t].image, camera_, segmenter_, depth_estimator_,
+                                            options_.discriminator, &centre_of(t));
+    SceneReport<Scalar>& scene = result.scenes[t];
+    const SceneDiscrimination<Scalar>& d = discrimination[t];
+    scene.camera_rgb = d.camera_rgb;
+    scene.camera_depth = d.camera_depth;
+    scene.lidar_intensity = d.lidar_intensity;
+    scene.lidar_depth = d.lidar_depth;
+    scene.n_intensity = d.n_intensity;
+    scene.n_depth = d.n_depth;
+    scene.note = d.note;
+    report("discriminator", static_cast<int>(t),
+           "rho camera " + std::to_string(static_cast<double>(d.camera_rgb.rho)) + ", LiDAR " +
+               std::to_string(static_cast<double>(d.lidar_intensity.rho)) + ": n_I = " + std::to_string(d.n_intensity) +
+               ", n_D = " + std::to_string(d.n_depth));
+  });
+  result.timings.discriminator = detail::seconds_since(t_stage);
+
+  // 2. Coarse dense edge alignment over all scenes.
+  std::vector<EdgeFrame<Scalar>> frames;
+  Isometry3<Scalar> T = result.T_start;
+  if (options_.coarse != CoarseStage::none || options_.edge_term_weight > 0) {
+    t_stage = Clock::now();
+    EdgeAlignmentOptions edge_options = options_.edges;
+    edge_options.num_threads = threads;
+    edge_options.global_search = options_.coarse == CoarseStage::global_search;
+    frames.resize(n);
+    detail::parallel_for(n, threads, [&](std::size_t t) {
+      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera_, centre_of(t), edge_options);
+      result.scenes[t].edge_points = static_cast<int>(frames[t].size());
+      report("edges", static_cast<int>(t), std::to_string(frames[t].size()) + " LiDAR edge points");
+    });
+    result.timings.edge_preparation = detail::seconds_since(t_stage);
+    if (options_.coarse != CoarseStage::none) {
+      t_stage = Clock::now();
+      const EdgeAlignmentResult<Scalar> coarse = align_edges(frames, camera_, result.T_start, edge_options);
+      result.timings.coarse_alignment = detail::seconds_since(t_stage);
+      result.coarse_cost = coarse.cost;
+      if (!coarse.ok()) {
+        result.status = CalibrationStatus::coarse_failed;
+        result.reason = "coarse edge alignment: " + coarse.reason;
+        result.T_camera_lidar = result.T_coarse = result.T_start;
+        result.timings.total = detail::seconds_since(t_total);
+        return result;
+      }
+      T = coarse.T_camera_lidar;
+      report("coarse", -1, "mean edge distance " + std::to_string(coarse.cost) + " px over " + std::to_string(coarse.points) + " points");
+    }
+  }
+  result.T_coarse = T;
+
+  // 3. Camera sides once per scene (from the discriminator's masks), ground points for the
+  // spatial pathway's views.
+  t_stage = Clock::now();
+  DpcmOptions dpcm = options_.matching;
+  dpcm.num_threads = 1;
+  std::vector<CameraSide> textural_sides(n), spatial_sides(spatial ? n : 0);
+  std::vector<std::vector<char>> ground(spatial ? n : 0);
+  detail::parallel_for(n, threads, [&](std::size_t t) {
+    textural_sides[t] = camera_side_from_masks(Pathway::textural, discrimination[t].camera_rgb_segments.masks, to_grey(scenes_[t].image), dpcm);
+    if constexpr (spatial) {
+      spatial_sides[t] = camera_side_from_masks(Pathway::spatial, discrimination[t].camera_depth_segments.masks,
+                                                discrimination[t].camera_depth_map, dpcm);
+      if (dpcm.remove_ground_for_depth) {
+        GroundPlane<double> plane = fit_ground_plane(scenes_[t].cloud, dpcm.ground);
+        if (plane.ok()) ground[t] = std::move(plane.inlier_mask);
+      }
+    }
+  });
+  result.timings.matching += detail::seconds_since(t_stage);
+
+  // 4. Rounds of DPCM at views around the estimate, then the multi-scene PnP.
+  MultiSceneOptions pose_options = options_.pose;
+  pose_options.num_threads = threads;
+  for (int round = 0; round < options_.matching_rounds; ++round) {
+    t_stage = Clock::now();
+    struct Job {
+      std::size_t scene;
+      Pathway pathway;
+      Isometry3<Scalar> pose;
+    };
+    std::vector<Job> jobs;
+    for (std::size_t t = 0; t < n; ++t) {
+      for (const auto& pose : detail::place_views(discrimination[t].n_intensity, T, options_.discriminator)) {
+        jobs.push_back({t, Pathway::textural, pose});
+      }
+      if (spatial) {
+        for (const auto& pose : detail::place_views(discrimination[t].n_depth, T, options_.discriminator)) {
+          jobs.push_back({t, Pathway::spatial, pose});
+        }
+      }
+    }
+    std::vector<ViewMatches<Scalar>> views(jobs.size());
+    std::vector<std::vector<Correspondence<Scalar>>> found(jobs.size());
+    detail::parallel_for(jobs.size(), threads, [&](std::size_t k) {
+      const Job& job = jobs[k];
+      const bool is_spatial = job.pathway == Pathway::spatial;
+      const CameraSide& side = is_spatial ? spatial_sides[job.scene] : textural_sides[job.scene];
+      const std::vector<char>* exclude = is_spatial && !ground[job.scene].empty() ? &ground[job.scene] : nullptr;
+      views[k] = match_view(scenes_[job.scene].cloud, camera_, job.pose, side, segmenter_, dpcm, 0, found[k], exclude);
+    });
+    // Per scene, views in job order: view indices are local to the scene.
+    std::vector<SceneCorrespondences<Scalar>> correspondences(n);
+    result.n_intensity = result.n_depth = result.correspondences = 0;
+    for (std::size_t t = 0; t < n; ++t) result.scenes[t].textural_correspondences = result.scenes[t].spatial_correspondences = 0;
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+      SceneCorrespondences<Scalar>& scene = correspondences[jobs[k].scene];
+      SceneReport<Scalar>& scene_report = result.scenes[jobs[k].scene];
+      const int view = static_cast<int>(scene.view_depth_ranges.size());
+      scene.view_depth_ranges.push_back(views[k].depth_range);
+      for (const Correspondence<Scalar>& c : found[k]) {
+        scene.points_lidar.push_back(c.point_lidar);
+        scene.pixels.push_back(c.pixel);
+        scene.depths.push_back(c.depth);
+        scene.views.push_back(view);
+      }
+      const int count = static_cast<int>(found[k].size());
+      (jobs[k].pathway == Pathway::spatial ? scene_report.spatial_correspondences : scene_report.textural_correspondences) += count;
+      (jobs[k].pathway == Pathway::spatial ? result.n_depth : result.n_intensity) += 1;
+      result.correspondences += count;
+    }
+    result.timings.matching += detail::seconds_since(t_stage);
+    report("matching", -1, "round " + std::to_string(round + 1) + ": " + std::to_string(result.correspondences) + " correspondences from " +
+                               std::to_string(jobs.size()) + " views");
+    if (result.correspondences == 0) {
+      if (round == 0) {
+        result.status = CalibrationStatus::no_correspondences;
+        result.reason = "DPCM matched no corner in any scene at the coarse estimate";
+        result.T_camera_lidar = T;
+        result.timings.total = detail::seconds_since(t_total);
+        return result;
+      }
+      break;
+    }
+
+    t_stage = Clock::now();
+    MultiSceneResult<Scalar> pose;
+    if (options_.edge_term_weight > 0) {
+      const EdgeAlignmentTerm<Scalar, Camera> edge_term(frames, camera_, options_.edge_term_tau_px, options_.edge_term_weight);
+      pose = solve_multi_scene(correspondences, camera_, pose_options, edge_term);
+    } else {
+      pose = solve_multi_scene(correspondences, camera_, pose_options);
+    }
+    result.timings.pose += detail::seconds_since(t_stage);
+    for (std::size_t t = 0; t < n && t < pose.scenes.size(); ++t) {
+      result.scenes[t].reliable_correspondences = t < pose.reliable_correspondences.size() ? pose.reliable_correspondences[t] : 0;
+      if (!pose.scenes[t].ok()) result.scenes[t].note = pose.scenes[t].reason;
+    }
+    if (!pose.ok()) {
+      if (round == 0) {
+        result.status = CalibrationStatus::pose_failed;
+        result.reason = "multi-scene PnP: " + pose.reason;
+        result.T_camera_lidar = T;
+        result.timings.total = detail::seconds_since(t_total);
+        return result;
+      }
+      result.reason = "round " + std::to_string(round + 1) + " gave no pose (" + pose.reason + "); kept round " + std::to_string(round) + "'s";
+      break;
+    }
+    T = pose.T_camera_lidar;
+    result.covariance = pose.covariance;
+    result.rounds = round + 1;
+    report("pose", -1, "round " + std::to_string(round + 1) + ": " + std::to_string(pose.refinement.iterations) + " LM iterations");
+  }
+  result.T_camera_lidar = T;
+  result.status = CalibrationStatus::success;
+  result.timings.total = detail::seconds_since(t_total);
+  return result;
+}
+
+}  // namespace lcec
