@@ -43,6 +43,7 @@ lcec_add_test(test_distance_transform lcec::lcec)
 lcec_add_test(test_corner_matching lcec::lcec)
 lcec_add_test(test_dpcm lcec::lcec)
 lcec_add_test(test_mask_matching lcec::lcec)
+lcec_add_test(test_sim lcec::lcec)
 
 if(LCEC_WITH_IO)
   lcec_add_test(test_projection_kitti lcec::io)

@@ -27,6 +27,8 @@
 #include "lcec/pose/pnp_ransac.hpp"
 #include "lcec/pose/ransac.hpp"
 #include "lcec/projection/densify.hpp"
+#include "lcec/pipeline/calibration_options.hpp"
+#include "lcec/pipeline/calibrator.hpp"
 #include "lcec/projection/ground.hpp"
 #include "lcec/projection/layout.hpp"
 #include "lcec/projection/lidar_edges.hpp"
@@ -37,3 +39,4 @@
 #include "lcec/segmentation/graph_segmenter.hpp"
 #include "lcec/segmentation/mask.hpp"
 #include "lcec/segmentation/patch.hpp"
+#include "lcec/sim/street.hpp"

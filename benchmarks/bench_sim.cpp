@@ -1,0 +1,38 @@
+/// \file
+/// bench_sim: the procedural street simulator (lcec/sim/street.hpp) — time to build the
+/// world of a 10-scene street, one camera image (1242x375, supersample 1 and 2), one LiDAR
+/// scan per beam model (64 / 32 / 16 beams) with its points, and scan + image per model. Scene 0 of the default
+/// sequence (seed 0), single thread, median of 5 runs after one warm-up. The budget:
+/// a 64-beam scan plus its image in < 1 s on one core.
+
+#include <cstdio>
+#include <vector>
+
+#include "bench_timing.hpp"
+#include "lcec/sim/street.hpp"
+
+int main() {
+  using lcec::bench::median_ms;
+  const int runs = 5;
+  lcec::sim::StreetOptions options;
+  const double length = lcec::sim::street_length(options);
+  lcec::sim::StreetWorld world;
+  const double world_ms = median_ms(runs, [&] { world = lcec::sim::make_street_world(length, options.seed); });
+  std::printf("make_street_world (%.0f m, %zu primitives): %.2f ms\n", length + lcec::sim::kStreetMarginM, world.primitives.size(), world_ms);
+
+  const lcec::Isometry3d T_world_lidar = lcec::sim::street_trajectory(options).front();
+  lcec::sim::SimScene scene;
+  double image_ms[2] = {0, 0};
+  for (const int n : {1, 2}) {
+    options.supersample = n;
+    image_ms[n - 1] = median_ms(runs, [&] { lcec::sim::render_camera(world, T_world_lidar, options, 1, scene); });
+    std::printf("camera image %dx%d, supersample %d: %.1f ms\n", options.camera.width(), options.camera.height(), n, image_ms[n - 1]);
+  }
+  std::printf("%-6s %10s %10s %22s %22s\n", "beams", "scan ms", "points", "scan + image(ss 1) ms", "scan + image(ss 2) ms");
+  for (const int beams : {64, 32, 16}) {
+    options.lidar = lcec::sim::LidarModel::with_beams(beams);
+    const double scan_ms = median_ms(runs, [&] { lcec::sim::scan_lidar(world, T_world_lidar, options.lidar, 1, scene); });
+    std::printf("%-6d %10.1f %10zu %22.1f %22.1f\n", beams, scan_ms, scene.cloud.size(), scan_ms + image_ms[0], scan_ms + image_ms[1]);
+  }
+  return 0;
+}
