@@ -1,0 +1,662 @@
+// lcec-calibrate: the whole calibration (lcec::Calibrator) from a shell, on the built-in
+// synthetic street sequence or on KITTI raw, KITTI-360, KITTI object or OpenCalib files.
+// Run `lcec-calibrate --help` for the flags. Exit codes: 0 calibrated, 1 input error,
+// 2 usage error, 3 the calibration ran and failed.
+#include <lcec/core/metrics.hpp>
+#include <lcec/core/random.hpp>
+#include <lcec/io.hpp>
+#include <lcec/pipeline/calibrator.hpp>
+#include <lcec/sim/street.hpp>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+const char* const kHelp = R"(usage: lcec-calibrate [SOURCE] [OPTIONS]
+
+Calibrates T_camera_lidar (p_camera = R p_lidar + t) from LiDAR scans and camera images.
+
+Sources (at most one; none = the built-in synthetic street sequence):
+  (none)                      synthetic scenes with known ground truth:
+    --scenes N                  number of scenes (default 10)
+    --beams 64|32|16            LiDAR model (default 64)
+    --seed S                    scene seed, also the seed of --initial-error (default 0)
+  --kitti-raw DIR [--frames a:b[:step]]
+                              a KITTI raw drive (image_02/data, velodyne_points/data, calib
+                              files in DIR/calib, DIR or the date folder above)
+  --kitti360 DIR [--frames a:b[:step]]
+                              a KITTI-360 drive (calibration/, image_00/data_rect/,
+                              velodyne_points/data/)
+  --kitti-object DIR --ids 000001,000002
+                              KITTI object frames; DIR holds calib/, image_2/, velodyne/
+                              (e.g. kitti_object/training)
+  --pcd FILE --image FILE --intrinsics JSON [--extrinsics JSON]
+                              one OpenCalib frame; the extrinsics, when given, are the
+                              ground truth of the error report
+  --frames a:b[:step] selects from the sorted frame list as Python does: half-open [a, b),
+  a or b may be left out (0, the end), step >= 1 (default 1); all frames when absent.
+  The KITTI sets have ground truth (their calibration files).
+
+Start of the search (default: the front-facing pose, "0 0 0 0 0 0"):
+  --initial "m00 m01 ... m33"   16 numbers: T_camera_lidar, row-major 4x4
+  --initial "x y z roll pitch yaw"
+                              the camera centre in the LiDAR frame (metres) and the camera's
+                              roll / pitch / yaw (degrees) relative to a camera looking along
+                              LiDAR +x: roll about LiDAR x, pitch about y, yaw about z,
+                              applied Z-Y-X, i.e.
+                              T_camera_lidar = front_facing_rotation * [Rz(yaw) Ry(pitch) Rx(roll), C]^-1
+  --initial-error "deg m"     start from the ground truth rotated by exactly deg degrees about
+                              a random axis and its camera centre moved by exactly m metres
+                              in a random direction (seeded by --seed; needs ground truth)
+
+Stages:
+  --coarse global|local|none  coarse dense edge alignment: global search + refinement
+                              (default), refinement only, or off
+  --rounds N                  DPCM + multi-scene PnP rounds (default 2)
+  --edge-weight W             weight of the dense edge term in the joint refinement (default 0)
+  --views auto|N              virtual views per pathway: auto = Eq. (4), N = a fixed count
+  --segmenter graph           the segmenter (graph: Felzenszwalb-Huttenlocher, the only one)
+  --threads N                 worker threads, 0 = all cores (default 0); same result at any N
+
+Output:
+  --output DIR                result.json, overlay_before.png, overlay_after.png
+                              (default lcec_calibrate_out; created; never an input folder)
+  --quiet                     no progress lines
+  --help                      this text
+
+Exit codes: 0 calibrated, 1 input error (unreadable or malformed file, wrong layout),
+2 usage error, 3 the calibration ran but failed (status and reason printed).
+)";
+
+/// A bad command line; main prints it with "see --help" and exits with 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Python-like half-open slice of the frame list; absent ends stay empty.
+struct FrameSlice {
+  std::optional<long long> begin, end;
+  long long step = 1;
+};
+
+struct Args {
+  std::string source = "synthetic";  // synthetic, kitti-raw, kitti360, kitti-object, pcd
+  std::string source_dir;            // the folder of a KITTI source
+  std::optional<FrameSlice> frames;
+  std::vector<std::string> ids;
+  std::string pcd, image, intrinsics, extrinsics;
+  int scenes = 10, beams = 64;
+  std::uint64_t seed = 0;
+  std::optional<lcec::Isometry3d> initial;
+  std::optional<std::pair<double, double>> initial_error;  // degrees, metres
+  lcec::CalibrationOptions options;
+  std::string output = "lcec_calibrate_out";
+  bool quiet = false, help = false;
+};
+
+double parse_double(const std::string& flag, const std::string& text) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::logic_error&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(value)) throw UsageError(flag + ": '" + text + "' is not a number");
+  return value;
+}
+
+long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
+  std::size_t used = 0;
+  long long value = 0;
+  try {
+    value = std::stoll(text, &used);
+  } catch (const std::logic_error&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw UsageError(flag + ": '" + text + "' is not a whole number");
+  if (value < lo || value > hi) {
+    throw UsageError(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return value;
+}
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(text);
+  while (std::getline(in, part, separator)) parts.push_back(part);
+  if (!text.empty() && text.back() == separator) parts.emplace_back();
+  return parts;
+}
+
+std::vector<double> parse_numbers(const std::string& flag, const std::string& text) {
+  std::vector<double> numbers;
+  std::istringstream in(text);
+  std::string token;
+  while (in >> token) numbers.push_back(parse_double(flag, token));
+  return numbers;
+}
+
+FrameSlice parse_frames(const std::string& text) {
+  const std::vector<std::string> parts = split(text, ':');
+  if (parts.size() != 2 && parts.size() != 3) throw UsageError("--frames: '" + text + "' is not a:b or a:b:step");
+  constexpr long long kMax = 100000000;
+  FrameSlice slice;
+  if (!parts[0].empty()) slice.begin = parse_integer("--frames", parts[0], 0, kMax);
+  if (!parts[1].empty()) slice.end = parse_integer("--frames", parts[1], 0, kMax);
+  if (parts.size() == 3 && !parts[2].empty()) slice.step = parse_integer("--frames", parts[2], 1, kMax);
+  return slice;
+}
+
+/// T_camera_lidar = front_facing_rotation * [R_zyx(yaw, pitch, roll), C]^-1 (see --help).
+lcec::Isometry3d pose_from_centre_and_angles(const std::vector<double>& v) {
+  lcec::Isometry3d T_lidar_forward = lcec::Isometry3d::Identity();
+  T_lidar_forward.linear() = (Eigen::AngleAxisd(v[5] * kDeg, Eigen::Vector3d::UnitZ()) *
+                              Eigen::AngleAxisd(v[4] * kDeg, Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd(v[3] * kDeg, Eigen::Vector3d::UnitX()))
+                                 .toRotationMatrix();
+  T_lidar_forward.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  return lcec::front_facing_rotation<double>() * T_lidar_forward.inverse();
+}
+
+lcec::Isometry3d parse_initial(const std::string& text) {
+  const std::vector<double> v = parse_numbers("--initial", text);
+  if (v.size() == 6) return pose_from_centre_and_angles(v);
+  if (v.size() != 16) {
+    throw UsageError("--initial: expected 16 numbers (a row-major 4x4) or 6 (x y z roll pitch yaw), got " + std::to_string(v.size()));
+  }
+  const Eigen::Matrix4d M = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(v.data());
+  try {
+    return lcec::isometry_from_matrix(M, "--initial");
+  } catch (const lcec::Error& e) {
+    throw UsageError(std::string(e.what()).substr(6));  // drop "lcec: ": the flag is named already
+  }
+}
+
+Args parse_args(int argc, char** argv) {
+  Args args;
+  std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
+  const std::vector<std::string> switches = {"--quiet", "--help"};
+  const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
+                                           "--extrinsics", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
+                                           "--initial-error", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
+                                           "--threads", "--output"};
+  const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
+    return std::find(list.begin(), list.end(), s) != list.end();
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (!is_one_of(flag, switches) && !is_one_of(flag, valued)) throw UsageError("unknown flag '" + flag + "'");
+    if (given.count(flag)) throw UsageError(flag + " is given twice");
+    std::string value;
+    if (is_one_of(flag, valued)) {
+      if (i + 1 >= argc) throw UsageError(flag + " needs a value");
+      value = argv[++i];
+    }
+    given[flag] = value;
+  }
+  if (given.count("--help")) {
+    args.help = true;
+    return args;
+  }
+  const auto has = [&](const char* flag) { return given.count(flag) > 0; };
+
+  std::vector<std::string> sources;
+  for (const char* flag : {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd"}) {
+    if (has(flag)) sources.push_back(flag);
+  }
+  if (sources.size() > 1) throw UsageError("two sources: " + sources[0] + " and " + sources[1] + "; give one");
+  if (!sources.empty()) args.source = sources[0].substr(2);
+  const auto only_with = [&](const char* flag, const std::vector<std::string>& allowed, const std::string& what) {
+    if (has(flag) && !is_one_of(args.source, allowed)) throw UsageError(std::string(flag) + " applies only to " + what);
+  };
+  only_with("--frames", {"kitti-raw", "kitti360"}, "--kitti-raw and --kitti360");
+  only_with("--ids", {"kitti-object"}, "--kitti-object");
+  for (const char* flag : {"--image", "--intrinsics", "--extrinsics"}) only_with(flag, {"pcd"}, "--pcd");
+  for (const char* flag : {"--scenes", "--beams"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
+
+  if (has("--kitti-raw") || has("--kitti360") || has("--kitti-object")) args.source_dir = given["--" + args.source];
+  if (has("--frames")) args.frames = parse_frames(given["--frames"]);
+  if (args.source == "kitti-object") {
+    if (!has("--ids")) throw UsageError("--kitti-object needs --ids (e.g. --ids 000001,000002)");
+    args.ids = split(given["--ids"], ',');
+    for (const std::string& id : args.ids) {
+      if (id.empty() || id.find_first_of("/\\") != std::string::npos) throw UsageError("--ids: '" + given["--ids"] + "' has an empty or bad id");
+    }
+  }
+  if (args.source == "pcd") {
+    for (const char* flag : {"--image", "--intrinsics"}) {
+      if (!has(flag)) throw UsageError(std::string("--pcd needs ") + flag);
+    }
+    args.pcd = given["--pcd"];
+    args.image = given["--image"];
+    args.intrinsics = given["--intrinsics"];
+    if (has("--extrinsics")) args.extrinsics = given["--extrinsics"];
+  }
+  if (has("--scenes")) args.scenes = static_cast<int>(parse_integer("--scenes", given["--scenes"], 1, 1000));
+  if (has("--beams")) {
+    args.beams = static_cast<int>(parse_integer("--beams", given["--beams"], 16, 64));
+    if (args.beams != 16 && args.beams != 32 && args.beams != 64) throw UsageError("--beams: must be 64, 32 or 16, got " + given["--beams"]);
+  }
+  if (has("--seed")) {
+    args.seed = static_cast<std::uint64_t>(parse_integer("--seed", given["--seed"], 0, std::numeric_limits<long long>::max()));
+  }
+  if (has("--initial") && has("--initial-error")) throw UsageError("--initial and --initial-error: give one");
+  if (has("--initial")) args.initial = parse_initial(given["--initial"]);
+  if (has("--initial-error")) {
+    const std::vector<double> v = parse_numbers("--initial-error", given["--initial-error"]);
+    if (v.size() != 2 || v[0] < 0 || v[1] < 0) {
+      throw UsageError("--initial-error: expected two numbers >= 0, \"deg m\", got '" + given["--initial-error"] + "'");
+    }
+    if (args.source == "pcd" && args.extrinsics.empty()) {
+      throw UsageError("--initial-error needs ground truth: give --extrinsics with --pcd");
+    }
+    args.initial_error = std::make_pair(v[0], v[1]);
+  }
+
+  lcec::CalibrationOptions& options = args.options;
+  if (has("--coarse")) {
+    const std::string& c = given["--coarse"];
+    if (c == "global") {
+      options.coarse = lcec::CoarseStage::global_search;
+    } else if (c == "local") {
+      options.coarse = lcec::CoarseStage::local;
+    } else if (c == "none") {
+      options.coarse = lcec::CoarseStage::none;
+    } else {
+      throw UsageError("--coarse: '" + c + "' is not one of global, local, none");
+    }
+  }
+  if (has("--rounds")) options.matching_rounds = static_cast<int>(parse_integer("--rounds", given["--rounds"], 1, 100));
+  if (has("--edge-weight")) {
+    options.edge_term_weight = parse_double("--edge-weight", given["--edge-weight"]);
+    if (options.edge_term_weight < 0) throw UsageError("--edge-weight: must be >= 0, got " + given["--edge-weight"]);
+  }
+  if (has("--views") && given["--views"] != "auto") {
+    const int n = static_cast<int>(parse_integer("--views", given["--views"], 1, 1000));
+    options.discriminator.counts.strategy = lcec::ViewCountStrategy::fixed;
+    options.discriminator.counts.fixed_count = n;
+    // view counts are clamped to n_max: let a fixed count above it through
+    options.discriminator.counts.n_max = std::max(options.discriminator.counts.n_max, n);
+  }
+  if (has("--segmenter") && given["--segmenter"] != "graph") {
+    throw UsageError("--segmenter: '" + given["--segmenter"] + "' is not one of: graph");
+  }
+  if (has("--threads")) options.num_threads = static_cast<int>(parse_integer("--threads", given["--threads"], 0, 1024));
+  if (has("--output")) args.output = given["--output"];
+  if (args.output.empty()) throw UsageError("--output: the folder name is empty");
+  args.quiet = has("--quiet");
+  return args;
+}
+
+/// One scene as read from disk or generated.
+struct Frame {
+  std::string name;
+  std::vector<lcec::PointXYZI> cloud;
+  lcec::Image<lcec::Rgb8> image;
+};
+
+/// What a source gives: the camera, the truth when known, and the frames, read one by one
+/// (so that only the calibrator's copies and the first frame are held in memory).
+struct Source {
+  std::string description;
+  lcec::PinholeCamerad camera;
+  std::optional<lcec::Isometry3d> truth;
+  std::vector<std::string> names;
+  std::function<Frame(std::size_t)> read;
+  std::vector<fs::path> input_folders;  // never written to
+};
+
+std::vector<std::size_t> select_frames(std::size_t count, const std::optional<FrameSlice>& slice, const std::string& dir) {
+  std::vector<std::size_t> selected;
+  const auto n = static_cast<long long>(count);
+  const long long begin = slice && slice->begin ? std::min(*slice->begin, n) : 0;
+  const long long end = slice && slice->end ? std::min(*slice->end, n) : n;
+  const long long step = slice ? slice->step : 1;
+  for (long long i = begin; i < end; i += step) selected.push_back(static_cast<std::size_t>(i));
+  if (selected.empty()) {
+    throw lcec::InvalidArgument("--frames selects none of the " + std::to_string(count) + " frames of '" + dir + "'");
+  }
+  return selected;
+}
+
+Source kitti_sequence_source(const Args& args) {
+  const bool raw = args.source == "kitti-raw";
+  auto drive = std::make_shared<lcec::FrameSequence>(raw ? lcec::open_kitti_raw(args.source_dir) : lcec::open_kitti360(args.source_dir));
+  const std::vector<std::size_t> selected = select_frames(drive->size(), args.frames, args.source_dir);
+  Source source;
+  source.description = std::string(raw ? "KITTI raw" : "KITTI-360") + " '" + args.source_dir + "', " + std::to_string(selected.size()) +
+                       " of " + std::to_string(drive->size()) + " frames";
+  source.camera = drive->calibration.camera;
+  source.truth = drive->calibration.T_camera_lidar;
+  for (const std::size_t i : selected) source.names.push_back(drive->frame_ids[i]);
+  source.read = [drive, selected](std::size_t k) {
+    const std::size_t i = selected[k];
+    return Frame{drive->frame_ids[i], lcec::read_velodyne_bin(drive->lidar_files[i]), lcec::read_image_rgb(drive->image_files[i])};
+  };
+  source.input_folders = {fs::path(args.source_dir)};
+  return source;
+}
+
+bool same_calibration(const lcec::CameraLidarCalibration& a, const lcec::CameraLidarCalibration& b) {
+  const auto intrinsics = [](const lcec::PinholeCamerad& c) { return Eigen::Vector4d(c.fx(), c.fy(), c.cx(), c.cy()); };
+  return a.camera.width() == b.camera.width() && a.camera.height() == b.camera.height() &&
+         (intrinsics(a.camera) - intrinsics(b.camera)).cwiseAbs().maxCoeff() < 1e-9 &&
+         (a.T_camera_lidar.matrix() - b.T_camera_lidar.matrix()).cwiseAbs().maxCoeff() < 1e-9;
+}
+
+Source kitti_object_source(const Args& args) {
+  const fs::path dir(args.source_dir);
+  if (!fs::is_directory(dir)) throw lcec::IoError("--kitti-object '" + args.source_dir + "' is not a folder");
+  for (const char* part : {"calib", "image_2", "velodyne"}) {
+    if (!fs::is_directory(dir / part)) {
+      throw lcec::IoError("--kitti-object '" + args.source_dir + "' has no " + part + "/ folder (expected calib/, image_2/, velodyne/)");
+    }
+  }
+  const auto file = [dir](const char* part, const std::string& id, const char* extension) { return (dir / part / (id + extension)).string(); };
+  Source source;
+  source.description = "KITTI object '" + args.source_dir + "', " + std::to_string(args.ids.size()) + " frames";
+  // The calibration file does not give the image size: take it from each frame's image.
+  std::optional<lcec::CameraLidarCalibration> first;
+  for (const std::string& id : args.ids) {
+    const lcec::ImageInfo info = lcec::read_image_info(file("image_2", id, ".png"));
+    const lcec::CameraLidarCalibration calibration = lcec::read_kitti_object_calibration(file("calib", id, ".txt"), info.width, info.height);
+    if (!first) {
+      first = calibration;
+    } else if (!same_calibration(*first, calibration)) {
+      throw lcec::FormatError("'" + file("calib", id, ".txt") + "' (or its image size) differs from '" + file("calib", args.ids[0], ".txt") +
+                              "': one calibration run needs frames of one camera and one extrinsic");
+    }
+  }
+  source.camera = first->camera;
+  source.truth = first->T_camera_lidar;
+  source.names = args.ids;
+  source.read = [file, ids = args.ids](std::size_t k) {
+    return Frame{ids[k], lcec::read_velodyne_bin(file("velodyne", ids[k], ".bin")), lcec::read_image_rgb(file("image_2", ids[k], ".png"))};
+  };
+  source.input_folders = {dir};
+  return source;
+}
+
+Source pcd_source(const Args& args) {
+  Source source;
+  source.description = "OpenCalib '" + args.pcd + "' + '" + args.image + "'";
+  // Some OpenCalib files state the wrong image height (pjlab_opencalib): the image decides.
+  const lcec::ImageInfo info = lcec::read_image_info(args.image);
+  source.camera = lcec::read_opencalib_intrinsics(args.intrinsics, info.width, info.height);
+  if (!args.extrinsics.empty()) source.truth = lcec::read_opencalib_extrinsics(args.extrinsics);
+  source.names = {fs::path(args.pcd).stem().string()};
+  source.read = [pcd = args.pcd, image = args.image](std::size_t) {
+    return Frame{fs::path(pcd).stem().string(), lcec::read_pcd(pcd), lcec::read_image_rgb(image)};
+  };
+  for (const std::string& f : {args.pcd, args.image, args.intrinsics, args.extrinsics}) {
+    if (!f.empty()) source.input_folders.push_back(fs::path(f).parent_path().empty() ? fs::path(".") : fs::path(f).parent_path());
+  }
+  return source;
+}
+
+Source synthetic_source(const Args& args, bool quiet) {
+  lcec::sim::StreetOptions options;
+  options.scenes = args.scenes;
+  options.seed = args.seed;
+  options.lidar = lcec::sim::LidarModel::with_beams(args.beams);
+  if (!quiet) std::cerr << "generating " << args.scenes << " synthetic scenes (" << args.beams << " beams, seed " << args.seed << ")\n";
+  auto sequence = std::make_shared<lcec::sim::StreetSequence>(lcec::sim::make_street_sequence(options));
+  Source source;
+  source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + std::to_string(args.beams) + " beams, seed " +
+                       std::to_string(args.seed);
+  source.camera = sequence->camera;
+  source.truth = sequence->T_camera_lidar;
+  for (std::size_t k = 0; k < sequence->scenes.size(); ++k) source.names.push_back("scene " + std::to_string(k));
+  // Each scene is handed over once: move it out instead of holding two copies.
+  source.read = [sequence](std::size_t k) {
+    lcec::sim::SimScene& scene = sequence->scenes[k];
+    return Frame{"scene " + std::to_string(k), std::move(scene.cloud), std::move(scene.image)};
+  };
+  return source;
+}
+
+Source open_source(const Args& args) {
+  if (args.source == "kitti-raw" || args.source == "kitti360") return kitti_sequence_source(args);
+  if (args.source == "kitti-object") return kitti_object_source(args);
+  if (args.source == "pcd") return pcd_source(args);
+  return synthetic_source(args, args.quiet);
+}
+
+void refuse_output_file(const std::string& output) {
+  std::error_code ec;
+  if (fs::exists(output, ec) && !fs::is_directory(output, ec)) throw UsageError("--output: '" + output + "' is an existing file, not a folder");
+}
+
+/// Refuses an --output that lies in an input folder; creates it.
+void prepare_output(const std::string& output, const std::vector<fs::path>& input_folders) {
+  const fs::path out(output);
+  const fs::path out_abs = fs::weakly_canonical(fs::absolute(out));
+  for (const fs::path& folder : input_folders) {
+    const fs::path in_abs = fs::weakly_canonical(fs::absolute(folder));
+    const fs::path relative = out_abs.lexically_relative(in_abs);
+    if (!relative.empty() && *relative.begin() != "..") {
+      throw UsageError("--output: '" + output + "' is inside the input folder '" + folder.string() + "'; inputs are never written to");
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw lcec::IoError("cannot create the output folder '" + output + "': " + ec.message());
+}
+
+/// start = truth rotated by exactly `deg` about a random axis (on the left) and its camera
+/// centre moved by exactly `m` in a random direction.
+lcec::Isometry3d perturbed(const lcec::Isometry3d& truth, double deg, double m, std::uint64_t seed) {
+  lcec::Random random(seed ^ 0x5eed1417c0ffeeULL);
+  const auto unit = [&random] {
+    for (;;) {
+      const Eigen::Vector3d v(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+      const double n = v.norm();
+      if (n > 1e-3 && n <= 1) return Eigen::Vector3d(v / n);
+    }
+  };
+  const Eigen::Vector3d axis = unit();
+  const Eigen::Vector3d direction = unit();
+  const Eigen::Vector3d centre = -(truth.linear().transpose() * truth.translation()) + m * direction;
+  lcec::Isometry3d start = lcec::Isometry3d::Identity();
+  start.linear() = Eigen::AngleAxisd(deg * kDeg, axis).toRotationMatrix() * truth.linear();
+  start.translation() = -(start.linear() * centre);
+  return start;
+}
+
+std::string json_string(const std::string& s) {
+  std::ostringstream out;
+  out << '"';
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out << '\\' << c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out << "\\u" << std::hex << std::setw(4) << std::setfill('0') << static_cast<int>(c) << std::dec;
+    } else {
+      out << c;
+    }
+  }
+  out << '"';
+  return out.str();
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream out;
+  out << std::setprecision(12) << v;
+  return out.str();
+}
+
+template <class Vector>
+std::string json_array(const Vector& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + json_number(v(i));
+  return s + "]";
+}
+
+std::string json_matrix(const lcec::Isometry3d& T) {
+  std::string s = "[";
+  for (int r = 0; r < 4; ++r) s += (r ? ", " : "") + json_array(Eigen::Vector4d(T.matrix().row(r).transpose()));
+  return s + "]";
+}
+
+/// The covariance's 1-sigma: rotation (degrees), translation (metres); NaN when unknown.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> sigmas(const Eigen::Matrix<double, 6, 6>& covariance) {
+  const Eigen::Matrix<double, 6, 1> s = covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  return {s.head<3>() / kDeg, s.tail<3>()};
+}
+
+void write_json(const std::string& path, const Source& source, const lcec::CalibrationResult<double>& result,
+                const std::optional<lcec::CalibrationError<double>>& error, double reading_seconds) {
+  const Eigen::Quaterniond q(result.T_camera_lidar.linear());
+  const auto [sigma_r, sigma_t] = sigmas(result.covariance);
+  const lcec::StageTimings& t = result.timings;
+  std::ostringstream j;
+  j << "{\n  \"source\": " << json_string(source.description) << ",\n  \"status\": " << json_string(lcec::to_string(result.status))
+    << ",\n  \"reason\": " << json_string(result.reason) << ",\n  \"T_camera_lidar\": " << json_matrix(result.T_camera_lidar)
+    << ",\n  \"quaternion_wxyz\": " << json_array(Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()))
+    << ",\n  \"translation_m\": " << json_array(result.T_camera_lidar.translation())
+    << ",\n  \"sigma\": {\"rotation_deg\": " << json_array(sigma_r) << ", \"translation_m\": " << json_array(sigma_t) << "}"
+    << ",\n  \"T_start\": " << json_matrix(result.T_start) << ",\n  \"T_coarse\": " << json_matrix(result.T_coarse)
+    << ",\n  \"timings_s\": {\"reading\": " << json_number(reading_seconds) << ", \"discriminator\": " << json_number(t.discriminator)
+    << ", \"edge_preparation\": " << json_number(t.edge_preparation) << ", \"coarse_alignment\": " << json_number(t.coarse_alignment)
+    << ", \"matching\": " << json_number(t.matching) << ", \"pose\": " << json_number(t.pose) << ", \"total\": " << json_number(t.total)
+    << "},\n  \"n_intensity\": " << result.n_intensity << ",\n  \"n_depth\": " << result.n_depth
+    << ",\n  \"correspondences\": " << result.correspondences << ",\n  \"rounds\": " << result.rounds << ",\n  \"scenes\": [";
+  for (std::size_t k = 0; k < result.scenes.size(); ++k) {
+    const lcec::SceneReport<double>& s = result.scenes[k];
+    j << (k ? "," : "") << "\n    {\"name\": " << json_string(k < source.names.size() ? source.names[k] : "") << ", \"points\": " << s.points
+      << ", \"n_intensity\": " << s.n_intensity << ", \"n_depth\": " << s.n_depth << ", \"edge_points\": " << s.edge_points
+      << ", \"textural_correspondences\": " << s.textural_correspondences << ", \"spatial_correspondences\": " << s.spatial_correspondences
+      << ", \"reliable_correspondences\": " << s.reliable_correspondences << ", \"note\": " << json_string(s.note) << "}";
+  }
+  j << "\n  ]";
+  if (source.truth) j << ",\n  \"T_camera_lidar_truth\": " << json_matrix(*source.truth);
+  if (error) {
+    const lcec::CalibrationError<double>& e = *error;
+    j << ",\n  \"error\": {\"rotation_deg\": " << json_number(e.rotation_deg) << ", \"yaw_deg\": " << json_number(e.yaw_deg)
+      << ", \"pitch_deg\": " << json_number(e.pitch_deg) << ", \"roll_deg\": " << json_number(e.roll_deg)
+      << ", \"translation_m\": " << json_number(e.translation_m) << ", \"x_m\": " << json_number(e.x_m) << ", \"y_m\": " << json_number(e.y_m)
+      << ", \"z_m\": " << json_number(e.z_m) << ", \"geodesic_deg\": " << json_number(e.geodesic_deg) << "}";
+  }
+  j << "\n}\n";
+  std::ofstream file(path, std::ios::binary);
+  file << j.str();
+  file.close();
+  if (!file) throw lcec::IoError("cannot write '" + path + "'");
+}
+
+void print_result(const lcec::CalibrationResult<double>& result, const std::optional<lcec::CalibrationError<double>>& error,
+                  double reading_seconds) {
+  const Eigen::Quaterniond q(result.T_camera_lidar.linear());
+  const Eigen::Vector3d t = result.T_camera_lidar.translation();
+  const auto [sigma_r, sigma_t] = sigmas(result.covariance);
+  const lcec::StageTimings& s = result.timings;
+  std::cout << std::fixed << "status: " << lcec::to_string(result.status) << (result.reason.empty() ? "" : " (" + result.reason + ")")
+            << "\nT_camera_lidar:\n"
+            << std::setprecision(6) << result.T_camera_lidar.matrix() << "\nquaternion (w x y z): " << q.w() << " " << q.x() << " " << q.y()
+            << " " << q.z() << "\ntranslation (m): " << t.x() << " " << t.y() << " " << t.z() << std::setprecision(4)
+            << "\n1-sigma: rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"
+            << "\ncorrespondences: " << result.correspondences << " from " << result.n_intensity << " intensity and " << result.n_depth
+            << " depth views, " << result.rounds << " rounds" << std::setprecision(3) << "\ntimings (s): reading " << reading_seconds
+            << ", discriminator " << s.discriminator << ", edge preparation " << s.edge_preparation << ", coarse " << s.coarse_alignment
+            << ", matching " << s.matching << ", pose " << s.pose << ", calibration total " << s.total << "\n";
+  if (error) std::cout << *error << "\n";
+}
+
+int run(const Args& args) {
+  // Checked before the source is read, which may take a while.
+  refuse_output_file(args.output);
+  const auto t_read = std::chrono::steady_clock::now();
+  Source source = open_source(args);
+  prepare_output(args.output, source.input_folders);
+  if (args.initial_error && !source.truth) throw UsageError("--initial-error needs ground truth, which " + source.description + " lacks");
+
+  lcec::Calibrator<double> calibrator(source.camera, args.options);
+  if (!args.quiet) {
+    calibrator.set_progress([](const lcec::CalibrationProgress& p) {
+      std::cerr << "[" << p.stage << "] " << (p.scene >= 0 ? "scene " + std::to_string(p.scene) + ": " : "") << p.message << "\n";
+    });
+  }
+  std::optional<lcec::Isometry3d> guess = args.initial;
+  if (args.initial_error) guess = perturbed(*source.truth, args.initial_error->first, args.initial_error->second, args.seed);
+  std::optional<Frame> first;
+  for (std::size_t k = 0; k < source.names.size(); ++k) {
+    Frame frame = source.read(k);
+    if (guess) {
+      calibrator.add_scene(frame.cloud, frame.image, *guess);
+    } else {
+      calibrator.add_scene(frame.cloud, frame.image);
+    }
+    if (!args.quiet) {
+      std::cerr << "[read] scene " << k << " (" << frame.name << "): " << frame.cloud.size() << " points, " << frame.image.width() << "x"
+                << frame.image.height() << " image\n";
+    }
+    if (!first) first = std::move(frame);
+  }
+  const double reading_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_read).count();
+
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  std::optional<lcec::CalibrationError<double>> error;
+  if (source.truth) error = lcec::calibration_error(result.T_camera_lidar, *source.truth);
+  std::cout << "source: " << source.description << "\n";
+  print_result(result, error, reading_seconds);
+
+  const fs::path out(args.output);
+  write_json((out / "result.json").string(), source, result, error, reading_seconds);
+  lcec::write_png((out / "overlay_before.png").string(), lcec::draw_projected_points(first->image, first->cloud, source.camera, result.T_start));
+  lcec::write_png((out / "overlay_after.png").string(),
+                  lcec::draw_projected_points(first->image, first->cloud, source.camera, result.T_camera_lidar));
+  std::cout << "wrote " << (out / "result.json").string() << ", overlay_before.png, overlay_after.png\n";
+  if (!result.ok()) {
+    std::cerr << "lcec-calibrate: calibration failed: " << lcec::to_string(result.status) << ": " << result.reason << "\n";
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const Args args = parse_args(argc, argv);
+    if (args.help) {
+      std::cout << kHelp;
+      return 0;
+    }
+    return run(args);
+  } catch (const UsageError& e) {
+    std::cerr << "lcec-calibrate: " << e.what() << "; see --help\n";
+    return 2;
+  } catch (const lcec::Error& e) {
+    std::cerr << "lcec-calibrate: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "lcec-calibrate: " << e.what() << "\n";
+    return 1;
+  }
+}
