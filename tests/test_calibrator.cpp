@@ -64,12 +64,10 @@ TEST_CASE("Calibrator: synthetic 64-beam street, 10 scenes, no initial guess") {
   MESSAGE("start " << start.rotation_deg << " deg / " << start.translation_m << " m; coarse " << coarse.rotation_deg << " / "
                    << coarse.translation_m << "; final " << error.rotation_deg << " / " << error.translation_m << ", "
                    << result.correspondences << " correspondences");
-  // Measured: coarse 0.31 deg / 0.058 m, final 0.29 deg / 0.051 m. The edge objective's
-  // minimum lies ~0.3 deg (roll) / 0.05 m off the truth on this street, refining from the
-  // truth ends there too, and DPCM + PnP only confirm the coarse view. The goal
-  // (0.1 deg / 0.02 m) is not met; these bounds guard what is reached.
-  CHECK(error.rotation_deg <= 0.4);
-  CHECK(error.translation_m <= 0.08);
+  // The goal. Measured: coarse 0.039 deg / 0.006 m, final 0.043 deg / 0.008 m (with
+  // row jumps only as LiDAR edges it was 0.29 deg / 0.051 m: a roll bias).
+  CHECK(error.rotation_deg <= 0.1);
+  CHECK(error.translation_m <= 0.02);
   CHECK(error.rotation_deg < start.rotation_deg);
   CHECK(error.translation_m < start.translation_m);
   // Every scene took part and its report is filled in.

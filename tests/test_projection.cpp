@@ -563,3 +563,55 @@ TEST_CASE_TEMPLATE("lidar edges: a depth step gives the foreground points of the
   REQUIRE(gap_edges.size() == 48u);
   for (const auto& e : gap_edges) CHECK(e.pixel.x() == S(40));  // the first foreground column (40 % 3 == 1)
 }
+
+TEST_CASE_TEMPLATE("lidar edges: column jumps find a horizontal edge, with its row across the gap; ground-like ramps are not edges", S, float,
+                   double) {
+  const auto camera = test_camera<S>();
+  // Every 4th row holds points (beams): rows < 24 at 20 m (background), rows >= 24 at 5 m (a
+  // box whose top edge lies between rows 20 and 24). Rows are compared across 3 empty pixels.
+  Cloud<S> cloud;
+  for (int y = 0; y < 48; y += 4) {
+    for (int x = 0; x < 64; ++x) {
+      const S z = y >= 24 ? S(5) : S(20);
+      cloud.push_back(Vec4<S>((S(x) - S(31.5)) / S(32) * z, (S(y) - S(23.5)) / S(32) * z, z, S(1)));
+    }
+  }
+  const lcec::VirtualView<S> view = lcec::render(cloud, camera, lcec::Isometry3<S>::Identity());
+  lcec::EdgeOptions options;
+  options.densify = false;
+  CHECK(lcec::lidar_edge_points(view, options).empty());  // no row jump at all
+  options.vertical_jumps = true;
+  const std::vector<lcec::EdgePoint<S>> edges = lcec::lidar_edge_points(view, options);
+  REQUIRE(edges.size() == 64u);
+  for (int x = 0; x < 64; ++x) {
+    const lcec::EdgePoint<S>& e = edges[static_cast<std::size_t>(x)];
+    CHECK(e.pixel.x() == S(x));
+    CHECK(e.pixel.y() == S(24));        // the foreground (box) beam
+    CHECK(e.background_y == S(20));     // the background beam across the gap
+    CHECK(e.background_x == S(x));
+    CHECK(e.depth == S(5));
+  }
+  // A 2-empty-pixel limit no longer bridges the 3 px between beams (the automatic limit does).
+  options.max_vertical_gap_px = 2;
+  CHECK(lcec::lidar_edge_points(view, options).empty());
+  options.max_vertical_gap_px = -1;
+
+  // A ramp whose depth grows by 40 % per beam (ground seen far away): below the default
+  // relative threshold of 1.0, found at 0.3.
+  Cloud<S> ramp;
+  S z = 4;
+  for (int y = 44; y >= 0; y -= 4, z *= S(1.4)) {
+    for (int x = 0; x < 64; ++x) ramp.push_back(Vec4<S>((S(x) - S(31.5)) / S(32) * z, (S(y) - S(23.5)) / S(32) * z, z, S(1)));
+  }
+  const lcec::VirtualView<S> ramp_view = lcec::render(ramp, camera, lcec::Isometry3<S>::Identity());
+  CHECK(lcec::lidar_edge_points(ramp_view, options).empty());
+  options.vertical_relative_jump = 0.3;
+  CHECK(lcec::lidar_edge_points(ramp_view, options).size() == 11u * 64u);  // every beam but the farthest is a foreground
+
+  lcec::EdgeOptions bad;
+  bad.vertical_relative_jump = -1;
+  CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }), "vertical_relative_jump"));
+  bad = lcec::EdgeOptions{};
+  bad.max_vertical_gap_px = -3;
+  CHECK(lcec::test::contains(lcec::test::message_of<lcec::InvalidArgument>([&] { lcec::lidar_edge_points(view, bad); }), "max_vertical_gap_px"));
+}

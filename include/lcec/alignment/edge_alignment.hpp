@@ -66,6 +66,12 @@ inline CannyOptions alignment_canny_defaults() {
 /// none of its ~66; 40 changes nothing on KITTI raw or KITTI-360 (60 broke KITTI-360).
 inline LidarEdgeOptions alignment_lidar_edge_defaults() {
   LidarEdgeOptions options;
+  // Horizontal edges too (column jumps): with row jumps only, the rotation about the optical
+  // axis was the worst-determined axis everywhere (roll 0.13 of 0.16 deg on KITTI raw, a
+  // 0.3 deg roll bias on the synthetic street). With them the 10-scene calibrations went:
+  // KITTI raw 0.163 deg / 0.029 m -> 0.156 / 0.022, KITTI-360 0.089 / 0.094 -> 0.237 / 0.045,
+  // synthetic street 0.291 / 0.051 -> 0.043 / 0.008 (bench_calibrator).
+  options.jumps.vertical_jumps = true;
   options.min_linearity = 0.95;
   options.min_points = 40;
   return options;

@@ -201,11 +201,14 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     // foreground pixel: no move.
     const Isometry3<Scalar> T_lidar_view = T_view_lidar.inverse();
     for (std::size_t k = 0; k < n; ++k) {
-      if (std::abs(found[k].background_x - found[k].pixel.x()) <= Scalar(1)) continue;
+      const bool column_gap = std::abs(found[k].background_x - found[k].pixel.x()) > Scalar(1);
+      const bool row_gap = std::abs(found[k].background_y - found[k].pixel.y()) > Scalar(1);
+      if (!column_gap && !row_gap) continue;
       const Vec3 pv = T_view_lidar * points[k];
       Vec2 q;
       if (!view_camera.project(pv, q)) continue;
-      q.x() = (found[k].pixel.x() + found[k].background_x) / Scalar(2);
+      if (column_gap) q.x() = (found[k].pixel.x() + found[k].background_x) / Scalar(2);
+      if (row_gap) q.y() = (found[k].pixel.y() + found[k].background_y) / Scalar(2);
       points[k] = T_lidar_view * (view_camera.unproject(q) * pv.z());
     }
   }

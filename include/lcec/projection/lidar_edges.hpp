@@ -39,6 +39,20 @@ struct EdgeOptions {
   /// between consecutive points of a row in the index map, at least 2 — a 32-beam scan seen
   /// with fx = 1266 (nuScenes) has its points ~7 px apart, and a fixed 2 px finds nothing.
   int max_horizontal_gap_px = -1;
+  /// Also look down the columns: consecutive filled pixels of a column (at most
+  /// `max_vertical_gap_px` empty pixels apart; -1 = 1.5 x the median gap between beams,
+  /// >= 2) whose depths differ by more than max(vertical_relative_jump * z_fg,
+  /// vertical_min_jump) mark a horizontal edge (a car roof, the top of a wall). Row jumps
+  /// only see near-vertical edges, which hardly constrain the rotation about the optical
+  /// axis in a wide, short image. The relative threshold is much higher than the rows':
+  /// consecutive beams on flat ground already differ by r * (beam step) / (sensor height)
+  /// of their range (~12 % at 30 m for a 64-beam scan at 1.73 m), and at 0.15 KITTI raw's
+  /// alignment failed (1.3 deg). 1.0 (the background at least twice as far) was the best of
+  /// 0.3 / 0.45 / 0.6 / 1.0 over KITTI raw, KITTI-360 and the synthetic street together.
+  bool vertical_jumps = false;
+  int max_vertical_gap_px = -1;
+  double vertical_relative_jump = 1.0;
+  double vertical_min_jump = 0.5;
   /// Densify the depth image (densify_depth) before looking for jumps.
   bool densify = true;
   DensifyOptions densify_options{};
@@ -49,6 +63,15 @@ struct EdgeOptions {
     }
     if (!std::isfinite(min_jump) || !(min_jump >= 0)) {
       throw InvalidArgument("EdgeOptions::min_jump must be finite and >= 0, got " + std::to_string(min_jump));
+    }
+    if (max_vertical_gap_px < -1) {
+      throw InvalidArgument("EdgeOptions::max_vertical_gap_px must be >= 0, or -1 (automatic), got " + std::to_string(max_vertical_gap_px));
+    }
+    if (!std::isfinite(vertical_relative_jump) || !(vertical_relative_jump >= 0)) {
+      throw InvalidArgument("EdgeOptions::vertical_relative_jump must be finite and >= 0, got " + std::to_string(vertical_relative_jump));
+    }
+    if (!std::isfinite(vertical_min_jump) || !(vertical_min_jump >= 0)) {
+      throw InvalidArgument("EdgeOptions::vertical_min_jump must be finite and >= 0, got " + std::to_string(vertical_min_jump));
     }
     if (max_horizontal_gap_px < -1) {
       throw InvalidArgument("EdgeOptions::max_horizontal_gap_px must be >= 0, or -1 (automatic), got " +
@@ -66,6 +89,9 @@ struct EdgePoint {
   /// Column of the background pixel across the jump (of the first jump found for this point,
   /// in row-major order); the same row as `pixel`.
   Scalar background_x = 0;
+  /// Row of the background pixel across a column jump (the same column as `pixel`); equal
+  /// to pixel.y() for a row jump.
+  Scalar background_y = 0;
   /// Its pixel (integer pixel centre of the index map).
   Eigen::Matrix<Scalar, 2, 1> pixel = Eigen::Matrix<Scalar, 2, 1>::Zero();
   /// Its camera-frame depth, metres.
@@ -74,16 +100,18 @@ struct EdgePoint {
 
 namespace detail {
 
-/// The automatic max_horizontal_gap_px: 1.5 x the median run of empty pixels between
-/// consecutive points of a row of the index map (the scan's azimuth step in pixels), >= 2.
-inline int automatic_horizontal_gap(const Image<std::int32_t>& index) {
+/// The automatic max_horizontal_gap_px (rows) or max_vertical_gap_px (columns): 1.5 x the
+/// median run of empty pixels between consecutive points of a row (column) of the index map
+/// — the scan's azimuth (beam) step in pixels —, >= 2.
+inline int automatic_gap(const Image<std::int32_t>& index, bool along_columns) {
   std::vector<int> runs;
-  for (int y = 0; y < index.height(); ++y) {
+  const int lines = along_columns ? index.width() : index.height(), length = along_columns ? index.height() : index.width();
+  for (int line = 0; line < lines; ++line) {
     int previous = -1;
-    for (int x = 0; x < index.width(); ++x) {
-      if (index(x, y) < 0) continue;
-      if (previous >= 0 && x - previous - 1 < 64) runs.push_back(x - previous - 1);
-      previous = x;
+    for (int i = 0; i < length; ++i) {
+      if ((along_columns ? index(line, i) : index(i, line)) < 0) continue;
+      if (previous >= 0 && i - previous - 1 < 64) runs.push_back(i - previous - 1);
+      previous = i;
     }
   }
   if (runs.empty()) return 2;
@@ -100,8 +128,9 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
   const Image<float> depth = options.densify ? densify_depth(view, options.densify_options) : view.depth;
   const int w = depth.width(), h = depth.height();
   std::vector<char> chosen(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
-  std::vector<int> background(chosen.size(), -1);  // per chosen pixel, the column across its jump
-  const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : detail::automatic_horizontal_gap(view.index);
+  // Per chosen pixel, the pixel across its (first) jump.
+  std::vector<int> background_x(chosen.size(), -1), background_y(chosen.size(), -1);
+  const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : detail::automatic_gap(view.index, false);
 
   // The pixel holding the point for foreground pixel (x, y), or -1.
   const auto source_pixel = [&](int x, int y) -> int {
@@ -129,11 +158,35 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
           const int p = source_pixel(a < b ? previous : x, y);
           if (p >= 0 && !chosen[static_cast<std::size_t>(p)]) {
             chosen[static_cast<std::size_t>(p)] = 1;
-            background[static_cast<std::size_t>(p)] = a < b ? x : previous;
+            background_x[static_cast<std::size_t>(p)] = a < b ? x : previous;
+            background_y[static_cast<std::size_t>(p)] = p / w;
           }
         }
       }
       previous = x;
+    }
+  }
+  if (options.vertical_jumps) {
+    const int max_vertical_gap = options.max_vertical_gap_px >= 0 ? options.max_vertical_gap_px : detail::automatic_gap(view.index, true);
+    for (int x = 0; x < w; ++x) {
+      int previous = -1;  // last filled row of this column
+      for (int y = 0; y < h; ++y) {
+        const float b = depth(x, y);
+        if (!(b > 0)) continue;
+        if (previous >= 0 && y - previous - 1 <= max_vertical_gap) {
+          const float a = depth(x, previous);
+          const double threshold = std::max(options.vertical_relative_jump * std::min(a, b), options.vertical_min_jump);
+          if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
+            const int p = source_pixel(x, a < b ? previous : y);
+            if (p >= 0 && !chosen[static_cast<std::size_t>(p)]) {
+              chosen[static_cast<std::size_t>(p)] = 1;
+              background_x[static_cast<std::size_t>(p)] = x;
+              background_y[static_cast<std::size_t>(p)] = a < b ? y : previous;
+            }
+          }
+        }
+        previous = y;
+      }
     }
   }
 
@@ -143,7 +196,8 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     EdgePoint<Scalar> e;
     const int x = p % w, y = p / w;
     e.index = view.index(x, y);
-    e.background_x = static_cast<Scalar>(background[static_cast<std::size_t>(p)]);
+    e.background_x = static_cast<Scalar>(background_x[static_cast<std::size_t>(p)]);
+    e.background_y = static_cast<Scalar>(background_y[static_cast<std::size_t>(p)]);
     e.pixel = Eigen::Matrix<Scalar, 2, 1>(static_cast<Scalar>(x), static_cast<Scalar>(y));
     e.depth = static_cast<Scalar>(view.depth(x, y));
     edges.push_back(e);
