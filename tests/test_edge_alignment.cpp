@@ -345,3 +345,23 @@ TEST_CASE("edge alignment rejects bad input") {
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::EdgeAlignmentTerm<double, lcec::PinholeCamerad>(truth_frames(), camera(), 0.0); }),
                  "tau_px"));
 }
+
+TEST_CASE("levelled_edge_view: the guess's heading about LiDAR z, no pitch or roll, at the LiDAR origin") {
+  const lcec::Isometry3d front = lcec::front_facing_rotation<double>();
+  CHECK(lcec::levelled_edge_view(front).isApprox(front, 1e-12));
+  // A camera turned 30 deg left, pitched 5 deg down and rolled 3 deg, 0.5 m off the origin.
+  lcec::Isometry3d camera_pose = lcec::Isometry3d::Identity();  // T_lidar_camera of a front-facing camera, then turned
+  camera_pose.linear() = (Eigen::AngleAxisd(30.0 * EIGEN_PI / 180.0, Eigen::Vector3d::UnitZ()) *
+                          Eigen::AngleAxisd(5.0 * EIGEN_PI / 180.0, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(3.0 * EIGEN_PI / 180.0, Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix() *
+                         front.linear().transpose();
+  camera_pose.translation() = Eigen::Vector3d(0.5, 0.2, -0.1);
+  const lcec::Isometry3d view = lcec::levelled_edge_view(lcec::Isometry3d(camera_pose.inverse()));
+  CHECK(view.translation().norm() == doctest::Approx(0.0));
+  const Eigen::Vector3d axis = view.linear().transpose().col(2);  // optical axis in the LiDAR frame
+  CHECK(axis.z() == doctest::Approx(0.0).epsilon(1e-12));
+  CHECK(std::atan2(axis.y(), axis.x()) * 180.0 / EIGEN_PI == doctest::Approx(30.0).epsilon(1e-9));
+  // Image rows stay horizontal: the view's x axis has no LiDAR-z component.
+  CHECK(view.linear().transpose().col(0).z() == doctest::Approx(0.0).epsilon(1e-12));
+}

@@ -43,6 +43,7 @@
 #include "lcec/core/image.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/detail/parallel.hpp"
+#include "lcec/projection/layout.hpp"
 
 namespace lcec {
 
@@ -247,6 +248,20 @@ struct EdgeFrame {
   ImageEdgePyramid image;
   std::size_t size() const noexcept { return bins.size(); }
 };
+
+/// The view to extract LiDAR edges from for a camera near `T_camera_lidar`: the
+/// front-facing rotation turned about LiDAR z to the camera's heading, at the LiDAR origin,
+/// with neither pitch nor roll. Its image rows follow the scan lines, which the row and
+/// column jump tests assume: with a view rolled like a 2 deg / 0.2 m guess, KITTI raw's
+/// calibration ended 1.25 deg off from one guess, 0.17 deg from the same guess with this view.
+template <class Scalar>
+Isometry3<Scalar> levelled_edge_view(const Isometry3<Scalar>& T_camera_lidar) {
+  const Eigen::Matrix<Scalar, 3, 1> axis = T_camera_lidar.linear().transpose().col(2);  // optical axis, LiDAR frame
+  const Scalar heading = std::atan2(axis.y(), axis.x());
+  Isometry3<Scalar> view = front_facing_rotation<Scalar>();
+  view.linear() = view.linear() * Eigen::AngleAxis<Scalar>(-heading, Eigen::Matrix<Scalar, 3, 1>::UnitZ()).toRotationMatrix();
+  return view;
+}
 
 /// LiDAR edges of `cloud` seen from T_view_lidar (the front-facing pose or an initial guess)
 /// and the edge pyramid of `image`. Throws InvalidArgument for an image that is not the

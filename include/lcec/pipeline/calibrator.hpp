@@ -130,8 +130,9 @@ class Calibrator {
   SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image) {
     return store(cloud, image, std::nullopt);
   }
-  /// With an initial guess of T_camera_lidar: the discriminator's and the edge stage's views
-  /// of this scene are centred on it, and the first guess given is where the search starts.
+  /// With an initial guess of T_camera_lidar: the discriminator's views of this scene are
+  /// centred on it, the edge stage looks along its heading (levelled_edge_view), and the first
+  /// guess given is where the search starts.
   template <class Cloud>
   SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image, const Isometry3<Scalar>& initial_guess) {
     return store(cloud, image, initial_guess);
@@ -260,7 +261,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     edge_options.global_search = options_.coarse == CoarseStage::global_search;
     frames.resize(n);
     detail::parallel_for(n, threads, [&](std::size_t t) {
-      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera_, centre_of(t), edge_options);
+      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera_, levelled_edge_view(centre_of(t)), edge_options);
       result.scenes[t].edge_points = static_cast<int>(frames[t].size());
       report("edges", static_cast<int>(t), std::to_string(frames[t].size()) + " LiDAR edge points");
     });
