@@ -1,6 +1,6 @@
 // The whole calibration on the 10 KITTI raw frames of ../shared/data, with no initial guess.
-// The bound is set from what the pipeline reaches (0.15-0.16 deg / 0.025-0.029 m, depending on
-// the view count; the goal is 0.25 deg / 0.05 m, which is the bound).
+// Measured 0.156 deg / 0.022 m (bench_calibrator); the bound is the goal,
+// 0.25 deg / 0.05 m.
 
 #include "lcec/pipeline/calibrator.hpp"
 
