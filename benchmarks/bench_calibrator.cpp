@@ -34,24 +34,6 @@ struct Set {
   std::vector<lcec::Image<lcec::Rgb8>> images;
 };
 
-/// The truth with its rotation turned by `deg` about a random axis and its camera centre moved
-/// by `m` in a random direction.
-lcec::Isometry3d perturbed(const lcec::Isometry3d& T, double deg, double m, std::uint64_t seed) {
-  lcec::Random rng(seed);
-  const auto direction = [&rng] {
-    const Eigen::Vector3d v(rng.normal(), rng.normal(), rng.normal());
-    return Eigen::Vector3d(v.normalized());
-  };
-  const Eigen::Vector3d axis = direction();
-  const Eigen::Vector3d offset = direction();
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(deg * EIGEN_PI / 180.0, axis).toRotationMatrix() * T.linear();
-  const Eigen::Vector3d centre = -T.linear().transpose() * T.translation() + m * offset;
-  lcec::Isometry3d out = lcec::Isometry3d::Identity();
-  out.linear() = R;
-  out.translation() = -R * centre;
-  return out;
-}
-
 void run(const Set& set, int threads, const std::optional<lcec::Isometry3d>& guess, const char* start) {
   lcec::CalibrationOptions options;
   options.num_threads = threads;
@@ -183,7 +165,8 @@ int main(int argc, char** argv) {
       if (!set) continue;
       if (!only.empty() && set->name.find(only) == std::string::npos) continue;
       run(*set, threads, std::nullopt, "no guess");
-      run(*set, threads, perturbed(set->T_true, 2.0, 0.2, 7), "2deg/.2m");
+      lcec::Random random(7);
+      run(*set, threads, lcec::perturbed_pose(set->T_true, 2.0, 0.2, random), "2deg/.2m");
     }
   } catch (const lcec::Error& e) {
     std::fprintf(stderr, "bench_calibrator: %s\n", e.what());

@@ -113,20 +113,6 @@ Isometry3d kitti_T_camera_lidar() {
   return T;
 }
 
-/// T_true with its rotation turned by exactly `angle_deg` about a random axis and its camera
-/// centre moved by exactly `distance_m` in a random direction (both drawn from `seed`), so
-/// that calibration_error(start, T_true) is (angle_deg, distance_m).
-Isometry3d perturbed_start(const Isometry3d& T_true, double angle_deg, double distance_m, std::uint64_t seed) {
-  lcec::Random random(seed);
-  const Vec3 axis = Vec3(random.normal(), random.normal(), random.normal()).normalized();
-  const Vec3 direction = Vec3(random.normal(), random.normal(), random.normal()).normalized();
-  Isometry3d T = Isometry3d::Identity();
-  T.linear() = lcec::so3_exp<double>(Vec3(angle_deg * kDegToRad * axis)) * T_true.linear();
-  const Vec3 centre = -(T_true.linear().transpose() * T_true.translation()) + distance_m * direction;
-  T.translation() = -(T.linear() * centre);
-  return T;
-}
-
 /// The 1-minute load average (Linux), or "unknown": times on a shared machine are only
 /// comparable at a similar load.
 std::string load_average() {
@@ -645,7 +631,8 @@ int main() {
   const std::pair<double, double> starts[] = {{2.0, 0.10}, {5.0, 0.30}};
   for (std::size_t k = 0; k < 2; ++k) {
     const auto [angle_deg, distance_m] = starts[k];
-    const Isometry3d T_start = perturbed_start(T_true, angle_deg, distance_m, 77 + k);
+    lcec::Random random(77 + k);
+    const Isometry3d T_start = lcec::perturbed_pose(T_true, angle_deg, distance_m, random);
     const lcec::CalibrationError<double> start_error = lcec::calibration_error(T_start, T_true);
     std::printf("\n-- start %.0f deg / %.0f cm off (measured: %.3f deg, %.2f cm)\n", angle_deg, 100 * distance_m, start_error.rotation_deg,
                 100 * start_error.translation_m);

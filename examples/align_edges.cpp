@@ -136,23 +136,6 @@ double median(std::vector<double> v) {
   return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
 }
 
-Eigen::Vector3d random_unit(lcec::Random& random) {
-  for (;;) {
-    const Eigen::Vector3d v(random.normal(), random.normal(), random.normal());
-    if (v.norm() > 1e-9) return v.normalized();
-  }
-}
-
-/// T_true rotated by exactly `angle_deg` about a random camera axis (on the left) with the
-/// camera centre moved by exactly `distance_m` in a random direction.
-lcec::Isometry3d random_start(const lcec::Isometry3d& T_true, const Level& level, lcec::Random& random) {
-  const Eigen::Vector3d axis = random_unit(random);
-  const Eigen::Vector3d direction = random_unit(random);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(level.angle_deg * kDeg, axis).toRotationMatrix() * T_true.linear();
-  const Eigen::Vector3d C = lcec::detail::camera_centre(T_true) + level.distance_m * direction;
-  return lcec::detail::with_centre<double>(R, C);
-}
-
 /// Indices of `count` frames evenly spread over `size` (all when count >= size).
 std::vector<std::size_t> spread(std::size_t size, std::size_t count) {
   std::vector<std::size_t> out;
@@ -234,7 +217,7 @@ void run_sequence(const SequenceSpec& spec, const Settings& settings) {
   lcec::Random random(settings.seed);
   std::vector<std::vector<lcec::Isometry3d>> starts(kLevels.size());
   for (std::size_t l = 0; l < kLevels.size(); ++l) {
-    for (int s = 0; s < settings.starts; ++s) starts[l].push_back(random_start(T_true, kLevels[l], random));
+    for (int s = 0; s < settings.starts; ++s) starts[l].push_back(lcec::perturbed_pose(T_true, kLevels[l].angle_deg, kLevels[l].distance_m, random));
   }
 
   lcec::EdgeAlignmentOptions local = settings.options;

@@ -468,26 +468,6 @@ void prepare_output(const std::string& output, const std::vector<fs::path>& inpu
   if (ec) throw lcec::IoError("cannot create the output folder '" + output + "': " + ec.message());
 }
 
-/// start = truth rotated by exactly `deg` about a random axis (on the left) and its camera
-/// centre moved by exactly `m` in a random direction.
-lcec::Isometry3d perturbed(const lcec::Isometry3d& truth, double deg, double m, std::uint64_t seed) {
-  lcec::Random random(seed ^ 0x5eed1417c0ffeeULL);
-  const auto unit = [&random] {
-    for (;;) {
-      const Eigen::Vector3d v(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-      const double n = v.norm();
-      if (n > 1e-3 && n <= 1) return Eigen::Vector3d(v / n);
-    }
-  };
-  const Eigen::Vector3d axis = unit();
-  const Eigen::Vector3d direction = unit();
-  const Eigen::Vector3d centre = -(truth.linear().transpose() * truth.translation()) + m * direction;
-  lcec::Isometry3d start = lcec::Isometry3d::Identity();
-  start.linear() = Eigen::AngleAxisd(deg * kDeg, axis).toRotationMatrix() * truth.linear();
-  start.translation() = -(start.linear() * centre);
-  return start;
-}
-
 std::string json_string(const std::string& s) {
   std::ostringstream out;
   out << '"';
@@ -603,7 +583,10 @@ int run(const Args& args) {
     });
   }
   std::optional<lcec::Isometry3d> guess = args.initial;
-  if (args.initial_error) guess = perturbed(*source.truth, args.initial_error->first, args.initial_error->second, args.seed);
+  if (args.initial_error) {
+    lcec::Random random(args.seed);
+    guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
+  }
   std::optional<Frame> first;
   for (std::size_t k = 0; k < source.names.size(); ++k) {
     Frame frame = source.read(k);

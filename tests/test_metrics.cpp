@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "test_helpers.hpp"
@@ -171,4 +172,20 @@ TEST_CASE_TEMPLATE("calibration_error rejects a non-finite transform, naming it"
   };
   CHECK(message([&] { lcec::calibration_error(bad, truth); }).find("T_camera_lidar_estimate") != std::string::npos);
   CHECK(message([&] { lcec::calibration_error(truth, bad); }).find("T_camera_lidar_truth") != std::string::npos);
+}
+
+TEST_CASE("perturbed_pose: exactly the asked geodesic angle and camera-centre distance, seeded") {
+  lcec::Isometry3d truth = lcec::Isometry3d::Identity();
+  truth.linear() << 0, -1, 0, 0, 0, -1, 1, 0, 0;  // front-facing
+  truth.translation() = Eigen::Vector3d(0.06, -0.08, -0.27);
+  lcec::Random random(7);
+  for (const auto& [deg, m] : {std::pair{2.0, 0.2}, std::pair{10.0, 1.0}, std::pair{0.0, 0.0}}) {
+    const lcec::CalibrationError<double> e = lcec::calibration_error(lcec::perturbed_pose(truth, deg, m, random), truth);
+    CHECK(e.geodesic_deg == doctest::Approx(deg).epsilon(1e-9));
+    CHECK(e.translation_m == doctest::Approx(m).epsilon(1e-9));
+  }
+  lcec::Random first(3), second(3), other(4);
+  const lcec::Isometry3d a = lcec::perturbed_pose(truth, 2.0, 0.2, first);
+  CHECK(a.isApprox(lcec::perturbed_pose(truth, 2.0, 0.2, second), 0.0));
+  CHECK_FALSE(a.isApprox(lcec::perturbed_pose(truth, 2.0, 0.2, other), 1e-6));
 }

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "lcec/core/error.hpp"
+#include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
 
 namespace lcec {
@@ -84,6 +85,32 @@ CalibrationError<Scalar> calibration_error(const Isometry3<Scalar>& T_camera_lid
 
 /// "e_r 0.123 deg (yaw 0.100, pitch 0.050, roll 0.050), e_t 0.0123 m (x 0.0100, y 0.0050,
 /// z 0.0050)": degrees with 3 decimals, metres with 4.
+/// A start at a given distance from the truth, for accuracy-vs-start experiments: T_true's
+/// rotation turned (on the left) by exactly `angle_deg` about a random axis and its camera
+/// centre moved by exactly `distance_m` in a random direction, so that the geodesic angle and
+/// e_t of calibration_error(result, T_true) are angle_deg and distance_m. Draws six normal
+/// deviates from `random` (axis, then direction).
+template <class Scalar>
+Isometry3<Scalar> perturbed_pose(const Isometry3<Scalar>& T_true, double angle_deg, double distance_m, Random& random) {
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+  const auto unit = [&random] {
+    for (;;) {
+      const Eigen::Vector3d v(random.normal(), random.normal(), random.normal());
+      if (v.norm() > 1e-9) return Eigen::Vector3d(v.normalized());
+    }
+  };
+  const Eigen::Vector3d axis = unit();
+  const Eigen::Vector3d direction = unit();
+  const Eigen::Matrix<Scalar, 3, 3> R =
+      Eigen::AngleAxis<Scalar>(static_cast<Scalar>(angle_deg * 3.14159265358979323846 / 180.0), axis.cast<Scalar>()).toRotationMatrix() *
+      T_true.linear();
+  const Vec3 centre = -(T_true.linear().transpose() * T_true.translation()) + static_cast<Scalar>(distance_m) * direction.cast<Scalar>();
+  Isometry3<Scalar> T = Isometry3<Scalar>::Identity();
+  T.linear() = R;
+  T.translation() = -(R * centre);
+  return T;
+}
+
 template <class Scalar>
 std::string to_string(const CalibrationError<Scalar>& e) {
   std::ostringstream out;
