@@ -71,6 +71,10 @@ Start of the search (default: the front-facing pose, "0 0 0 0 0 0"):
   --initial-error "deg m"     start from the ground truth rotated by exactly deg degrees about
                               a random axis and its camera centre moved by exactly m metres
                               in a random direction (seeded by --seed; needs ground truth)
+  --prior "deg m"             the mounting prior's uncertainty around that start (default
+                              "15 1.5"): the truth is within deg degrees of its rotation and m
+                              metres of its camera centre. Every search range follows from it;
+                              a result at its bounds is status on_prior_boundary (exit code 3)
 
 Stages:
   --coarse global|local|none  coarse dense edge alignment: global search + refinement
@@ -79,6 +83,8 @@ Stages:
   --edge-weight W             weight of the dense edge term in the joint refinement (default 0)
   --views auto|N              virtual views per pathway: auto = Eq. (4), N = a fixed count
   --segmenter graph           the segmenter (graph: Felzenszwalb-Huttenlocher, the only one)
+  --working-size N            longest image side of the image-side stages (default 1280;
+                              0 = full resolution); the intrinsics are scaled exactly
   --threads N                 worker threads, 0 = all cores (default 0); same result at any N
 
 Output:
@@ -112,6 +118,7 @@ struct Args {
   std::uint64_t seed = 0;
   std::optional<lcec::Isometry3d> initial;
   std::optional<std::pair<double, double>> initial_error;  // degrees, metres
+  std::optional<std::pair<double, double>> prior;          // degrees, metres
   lcec::CalibrationOptions options;
   std::string output = "lcec_calibrate_out";
   bool quiet = false, help = false;
@@ -203,7 +210,7 @@ Args parse_args(int argc, char** argv) {
   const std::vector<std::string> switches = {"--quiet", "--help"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
                                            "--extrinsics", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
-                                           "--initial-error", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
+                                           "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
     return std::find(list.begin(), list.end(), s) != list.end();
@@ -278,7 +285,14 @@ Args parse_args(int argc, char** argv) {
     args.initial_error = std::make_pair(v[0], v[1]);
   }
 
+  if (has("--prior")) {
+    const std::vector<double> v = parse_numbers("--prior", given["--prior"]);
+    if (v.size() != 2 || !(v[0] > 0) || !(v[1] > 0)) throw UsageError("--prior: expected two numbers > 0, \"deg m\", got '" + given["--prior"] + "'");
+    args.prior = std::make_pair(v[0], v[1]);
+  }
+
   lcec::CalibrationOptions& options = args.options;
+  if (has("--working-size")) options.working_max_side = static_cast<int>(parse_integer("--working-size", given["--working-size"], 0, 100000));
   if (has("--coarse")) {
     const std::string& c = given["--coarse"];
     if (c == "global") {
@@ -521,6 +535,7 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
     << ",\n  \"quaternion_wxyz\": " << json_array(Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()))
     << ",\n  \"translation_m\": " << json_array(result.T_camera_lidar.translation())
     << ",\n  \"sigma\": {\"rotation_deg\": " << json_array(sigma_r) << ", \"translation_m\": " << json_array(sigma_t) << "}"
+    << ",\n  \"prior\": {\"rotation_deg\": " << json_number(result.prior.rotation_deg) << ", \"centre_m\": " << json_number(result.prior.centre_m) << "}"
     << ",\n  \"T_start\": " << json_matrix(result.T_start) << ",\n  \"T_coarse\": " << json_matrix(result.T_coarse)
     << ",\n  \"timings_s\": {\"reading\": " << json_number(reading_seconds) << ", \"discriminator\": " << json_number(t.discriminator)
     << ", \"edge_preparation\": " << json_number(t.edge_preparation) << ", \"coarse_alignment\": " << json_number(t.coarse_alignment)
@@ -560,6 +575,7 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
             << "\nT_camera_lidar:\n"
             << std::setprecision(6) << result.T_camera_lidar.matrix() << "\nquaternion (w x y z): " << q.w() << " " << q.x() << " " << q.y()
             << " " << q.z() << "\ntranslation (m): " << t.x() << " " << t.y() << " " << t.z() << std::setprecision(4)
+            << "\nprior: " << result.prior.rotation_deg << " deg / " << result.prior.centre_m << " m around the start"
             << "\n1-sigma: rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"
             << "\ncorrespondences: " << result.correspondences << " from " << result.n_intensity << " intensity and " << result.n_depth
             << " depth views, " << result.rounds << " rounds" << std::setprecision(3) << "\ntimings (s): reading " << reading_seconds
@@ -576,16 +592,24 @@ int run(const Args& args) {
   prepare_output(args.output, source.input_folders);
   if (args.initial_error && !source.truth) throw UsageError("--initial-error needs ground truth, which " + source.description + " lacks");
 
-  lcec::Calibrator<double> calibrator(source.camera, args.options);
-  if (!args.quiet) {
-    calibrator.set_progress([](const lcec::CalibrationProgress& p) {
-      std::cerr << "[" << p.stage << "] " << (p.scene >= 0 ? "scene " + std::to_string(p.scene) + ": " : "") << p.message << "\n";
-    });
-  }
   std::optional<lcec::Isometry3d> guess = args.initial;
   if (args.initial_error) {
     lcec::Random random(args.seed);
     guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
+  }
+  lcec::CalibrationOptions options = args.options;
+  if (args.prior) {
+    lcec::MountingPrior prior;
+    if (guess) prior.T_camera_lidar = *guess;
+    prior.rotation_deg = args.prior->first;
+    prior.centre_m = args.prior->second;
+    options.prior = prior;
+  }
+  lcec::Calibrator<double> calibrator(source.camera, options);
+  if (!args.quiet) {
+    calibrator.set_progress([](const lcec::CalibrationProgress& p) {
+      std::cerr << "[" << p.stage << "] " << (p.scene >= 0 ? "scene " + std::to_string(p.scene) + ": " : "") << p.message << "\n";
+    });
   }
   std::optional<Frame> first;
   for (std::size_t k = 0; k < source.names.size(); ++k) {

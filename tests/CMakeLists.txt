@@ -45,6 +45,7 @@ lcec_add_test(test_dpcm lcec::lcec)
 lcec_add_test(test_mask_matching lcec::lcec)
 lcec_add_test(test_sim lcec::lcec)
 lcec_add_test(test_calibrator lcec::lcec)
+lcec_add_test(test_prior lcec::lcec)
 
 if(LCEC_WITH_IO)
   lcec_add_test(test_projection_kitti lcec::io)

@@ -15,6 +15,7 @@
 #include "lcec/core/error.hpp"
 #include "lcec/core/metrics.hpp"
 #include "lcec/core/point_traits.hpp"
+#include "lcec/core/random.hpp"
 #include "lcec/sim/street.hpp"
 #include "test_helpers.hpp"
 
@@ -173,4 +174,67 @@ TEST_CASE("Calibrator: a scene without structure fails with a reason, not garbag
   CHECK(result.status == lcec::CalibrationStatus::coarse_failed);
   CHECK_FALSE(result.reason.empty());
   MESSAGE(std::string(lcec::to_string(result.status)) << ": " << result.reason);
+}
+
+TEST_CASE("Calibrator: a prior that excludes the truth gives on_prior_boundary, never success") {
+  const lcec::sim::StreetSequence& sequence = street_64();
+  // The prior's camera centre 0.35 m to the left of the truth's along the camera x axis,
+  // believed within 0.3 m: the edge stage's centre box stops the camera 0.05 m short of the
+  // truth, on the prior's bound.
+  lcec::MountingPrior prior;
+  prior.T_camera_lidar = sequence.T_camera_lidar;
+  prior.T_camera_lidar.translation() += Eigen::Vector3d(0.35, 0.0, 0.0);
+  prior.centre_m = 0.3;
+  prior.rotation_deg = 5.0;
+  lcec::CalibrationOptions options;
+  options.prior = prior;
+  lcec::Calibrator<double> calibrator(sequence.camera, options);
+  for (std::size_t t = 0; t < 3; ++t) calibrator.add_scene(sequence.scenes[t].cloud, sequence.scenes[t].image);
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  MESSAGE(std::string(lcec::to_string(result.status)) << ": " << result.reason);
+  CHECK(result.status == lcec::CalibrationStatus::on_prior_boundary);
+  CHECK(contains(result.reason, "prior"));
+  CHECK(result.prior.centre_m == 0.3);
+  CHECK(result.T_start.isApprox(prior.T_camera_lidar));
+}
+
+TEST_CASE("Calibrator: a bad prior or working size names the field") {
+  const lcec::sim::StreetSequence& sequence = street_64();
+  lcec::CalibrationOptions options;
+  options.prior = lcec::MountingPrior{};
+  options.prior->rotation_deg = 0;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::Calibrator<double> bad(sequence.camera, options); }), "MountingPrior::rotation_deg"));
+  options.prior->rotation_deg = 10;
+  options.prior->centre_m = std::numeric_limits<double>::quiet_NaN();
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::Calibrator<double> bad(sequence.camera, options); }), "MountingPrior::centre_m"));
+  options = {};
+  options.working_max_side = 10;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::Calibrator<double> bad(sequence.camera, options); }), "working_max_side"));
+}
+
+TEST_CASE("Calibrator: images larger than the working resolution are calibrated at it") {
+  // The street at twice KITTI's resolution (2484x750): the image-side stages run at 1280 px.
+  // Three scenes are too few for the default prior (from no guess they end 2.4 deg / 1.5 m
+  // off at either resolution), so the prior is 3 deg / 0.3 m around a guess 1 deg / 0.1 m off.
+  lcec::sim::StreetOptions street;
+  street.scenes = 3;
+  street.supersample = 1;
+  street.camera = lcec::sim::kitti_like_camera().scaled(2.0);
+  const lcec::sim::StreetSequence sequence = lcec::sim::make_street_sequence(street);
+  lcec::Random random(3);
+  lcec::CalibrationOptions options;
+  options.prior = lcec::MountingPrior{lcec::perturbed_pose(sequence.T_camera_lidar, 1.0, 0.1, random), 3.0, 0.3};
+  lcec::Calibrator<double> calibrator(sequence.camera, options);
+  CHECK(calibrator.working_camera().width() == 1280);
+  CHECK(calibrator.working_camera().height() == 386);
+  CHECK(calibrator.working_camera().fx() == doctest::Approx(sequence.camera.fx() * 1280.0 / 2484.0));
+  for (const auto& scene : sequence.scenes) calibrator.add_scene(scene.cloud, scene.image);
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  REQUIRE_MESSAGE(result.ok(), std::string(lcec::to_string(result.status)) << ": " << result.reason);
+  const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
+  // Measured: 0.078 deg / 0.025 m in 2.2 s; at full resolution (working_max_side = 0)
+  // 0.167 deg / 0.016 m in 23 s (Release, 2 threads).
+  MESSAGE("2484x750 at 1280x386: " << error.rotation_deg << " deg / " << error.translation_m << " m in " << result.timings.total << " s");
+  CHECK(error.rotation_deg <= 0.15);
+  CHECK(error.translation_m <= 0.04);
 }

@@ -153,6 +153,30 @@ TEST_CASE("scaled camera keeps the pixel-centre convention") {
   CHECK_THROWS_AS(camera.scaled(0), lcec::InvalidArgument);
 }
 
+TEST_CASE("resized camera scales each axis exactly and keeps distortion") {
+  lcec::RadTanDistortion<double> d;
+  d.k1 = -0.2;
+  d.k2 = 0.05;
+  d.p1 = 1e-3;
+  const lcec::PinholeCamerad camera(1000, 990, 955, 601, 1920, 1200, d);
+  const lcec::PinholeCamerad small = camera.resized(1280, 800);
+  CHECK(small.width() == 1280);
+  CHECK(small.height() == 800);
+  CHECK(small.has_distortion());
+  const Eigen::Vector3d p(1.5, -0.7, 6);
+  Eigen::Vector2d full_uv = Eigen::Vector2d::Zero(), small_uv = Eigen::Vector2d::Zero();
+  REQUIRE(camera.project(p, full_uv));
+  REQUIRE(small.project(p, small_uv));
+  // resize_area's pixel-centre mapping: u' + 0.5 = (u + 0.5) * 1280 / 1920, v likewise with 800 / 1200
+  LCEC_CHECK_NEAR(small_uv, Eigen::Vector2d((full_uv.x() + 0.5) * 1280.0 / 1920.0 - 0.5, (full_uv.y() + 0.5) * 800.0 / 1200.0 - 0.5), 1e-9);
+  // unequal factors: 1242x375 -> 1000x302 scales x by 1000/1242 and y by 302/375
+  const auto kitti = kitti_like_camera<double>();
+  const auto odd = kitti.resized(1000, 302);
+  CHECK(odd.fx() == doctest::Approx(kitti.fx() * 1000.0 / 1242.0));
+  CHECK(odd.fy() == doctest::Approx(kitti.fy() * 302.0 / 375.0));
+  CHECK_THROWS_AS(kitti.resized(0, 10), lcec::InvalidArgument);
+}
+
 TEST_CASE("bad intrinsics name the parameter") {
   CHECK_THROWS_WITH_AS(lcec::PinholeCamerad(0, 700, 600, 170, 1242, 375), doctest::Contains("fx"), lcec::InvalidArgument);
   CHECK_THROWS_WITH_AS(lcec::PinholeCamerad(700, std::nan(""), 600, 170, 1242, 375), doctest::Contains("fy"), lcec::InvalidArgument);

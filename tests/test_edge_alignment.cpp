@@ -365,3 +365,23 @@ TEST_CASE("levelled_edge_view: the guess's heading about LiDAR z, no pitch or ro
   // Image rows stay horizontal: the view's x axis has no LiDAR-z component.
   CHECK(view.linear().transpose().col(0).z() == doctest::Approx(0.0).epsilon(1e-12));
 }
+
+TEST_CASE("levelled_edge_view on a heading lattice: guesses a few degrees apart share one view") {
+  const lcec::Isometry3d front = lcec::front_facing_rotation<double>();
+  const auto turned = [&](double heading_deg) {
+    lcec::Isometry3d T = front;
+    T.linear() = front.linear() * Eigen::AngleAxisd(-heading_deg * EIGEN_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    return T;
+  };
+  const auto heading_of = [](const lcec::Isometry3d& view) {
+    const Eigen::Vector3d axis = view.linear().transpose().col(2);
+    return std::atan2(axis.y(), axis.x()) * 180.0 / EIGEN_PI;
+  };
+  CHECK(heading_of(lcec::levelled_edge_view(turned(7.0))) == doctest::Approx(7.0));  // no lattice: the guess's heading
+  for (const double h : {-9.9, -4.0, 0.0, 3.5, 9.9}) {
+    CAPTURE(h);
+    CHECK(lcec::levelled_edge_view(turned(h), 20.0).isApprox(front, 1e-12));
+  }
+  CHECK(heading_of(lcec::levelled_edge_view(turned(84.0), 20.0)) == doctest::Approx(80.0));
+  CHECK(std::abs(heading_of(lcec::levelled_edge_view(turned(-171.0), 20.0))) == doctest::Approx(180.0));
+}

@@ -117,6 +117,12 @@ struct EdgeAlignmentOptions {
   // (4) selection
   double selection_tau_px = 3.0;
 
+  /// The heading lattice of the LiDAR edge view (levelled_edge_view) the Calibrator extracts
+  /// edges from, degrees; 0 = the guess's own heading. 20: guesses within 10 deg of a lattice
+  /// heading give the same edges, and the 150 px view margin still covers a camera 10 deg
+  /// from its view at KITTI's focal length.
+  double view_heading_step_deg = 20.0;
+
   /// false: no grids, only the refinement from the start (a local alignment).
   bool global_search = true;
   int num_threads = 0;  ///< 0 = hardware concurrency
@@ -142,6 +148,7 @@ struct EdgeAlignmentOptions {
     positive(max_step_m, "max_step_m");
     positive(centre_box_m, "centre_box_m");
     positive(selection_tau_px, "selection_tau_px");
+    non_negative(view_heading_step_deg, "view_heading_step_deg");
     for (const double tau : {rotation_tau_px, translation_tau_px, selection_tau_px}) {
       if (tau > detail::kNeutralMaxPx) {
         throw InvalidArgument("EdgeAlignmentOptions: a tau above " + std::to_string(detail::kNeutralMaxPx) + " px (the neutral value's range)");
@@ -254,12 +261,26 @@ struct EdgeFrame {
 /// with neither pitch nor roll. Its image rows follow the scan lines, which the row and
 /// column jump tests assume: with a view rolled like a 2 deg / 0.2 m guess, KITTI raw's
 /// calibration ended 1.25 deg off from one guess, 0.17 deg from the same guess with this view.
+/// With `heading_step_deg` > 0 the heading is rounded to a multiple of it, so that guesses
+/// a few degrees apart extract the same edges: the edge set, and with it the objective's
+/// minimum, moved with the guess's exact heading (KITTI raw frames 0-4, refinement from the
+/// truth ended 0.23-0.52 deg off for headings within 5 deg of it, and 10 random starts at
+/// 5 deg / 0.5 m ended at 0.39-0.60 deg; with one heading all 10 ended where the no-guess
+/// start does, 0.096 deg).
+/// `lidar_origin` is where the sensor sits in the cloud's frame (zero for a cloud in the
+/// LiDAR's own frame): the view is placed there, where the scan lines are straight rows.
 template <class Scalar>
-Isometry3<Scalar> levelled_edge_view(const Isometry3<Scalar>& T_camera_lidar) {
+Isometry3<Scalar> levelled_edge_view(const Isometry3<Scalar>& T_camera_lidar, double heading_step_deg = 0.0,
+                                     const Eigen::Matrix<Scalar, 3, 1>& lidar_origin = Eigen::Matrix<Scalar, 3, 1>::Zero()) {
   const Eigen::Matrix<Scalar, 3, 1> axis = T_camera_lidar.linear().transpose().col(2);  // optical axis, LiDAR frame
-  const Scalar heading = std::atan2(axis.y(), axis.x());
+  Scalar heading = std::atan2(axis.y(), axis.x());
+  if (heading_step_deg > 0) {
+    const double step = heading_step_deg * 3.14159265358979323846 / 180.0;
+    heading = static_cast<Scalar>(std::round(static_cast<double>(heading) / step) * step);
+  }
   Isometry3<Scalar> view = front_facing_rotation<Scalar>();
   view.linear() = view.linear() * Eigen::AngleAxis<Scalar>(-heading, Eigen::Matrix<Scalar, 3, 1>::UnitZ()).toRotationMatrix();
+  view.translation() = -view.linear() * lidar_origin;
   return view;
 }
 
@@ -476,6 +497,7 @@ struct EdgeAlignmentResult {
   int points = 0;                                          ///< LiDAR edge points of all frames
   double seconds_grids = 0, seconds_refinement = 0;
   std::string reason;
+  bool on_centre_box = false;  ///< failed because the winner ended on the camera-centre box
   bool ok() const noexcept { return success; }
 };
 
@@ -669,6 +691,7 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
     const Vec3 offset = detail::camera_centre(result.T_camera_lidar) - centre_start;
     if ((offset.cwiseAbs().array() >= static_cast<Scalar>(options.centre_box_m - 1e-6)).any()) {
       result.success = false;
+      result.on_centre_box = true;
       result.reason = "the best hypothesis ended on the camera-centre box (centre_box_m = " + std::to_string(options.centre_box_m) +
                       " m): the edge cost prefers a pose outside the searched region";
     }

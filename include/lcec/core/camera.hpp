@@ -157,6 +157,15 @@ class PinholeCamera {
                          scale_size(width_), scale_size(height_), distortion_);
   }
 
+  /// The same camera for the image resampled to width x height (resize_area): each axis
+  /// scaled by its own exact factor, pixel centres kept (u' + 0.5 = (u + 0.5) s).
+  PinholeCamera resized(int width, int height) const {
+    if (width < 1 || height < 1) throw InvalidArgument("PinholeCamera::resized: size must be positive");
+    const Scalar sx = static_cast<Scalar>(width) / static_cast<Scalar>(width_), sy = static_cast<Scalar>(height) / static_cast<Scalar>(height_);
+    return PinholeCamera(fx_ * sx, fy_ * sy, (cx_ + Scalar(0.5)) * sx - Scalar(0.5), (cy_ + Scalar(0.5)) * sy - Scalar(0.5), width, height,
+                         distortion_);
+  }
+
   /// True when uv lies on the image (pixel centres 0..width-1 with half-pixel borders).
   bool in_image(const Vec2& uv) const noexcept {
     return uv.x() >= Scalar(-0.5) && uv.y() >= Scalar(-0.5) && uv.x() < Scalar(width_) - Scalar(0.5) && uv.y() < Scalar(height_) - Scalar(0.5);

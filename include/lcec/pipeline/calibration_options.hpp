@@ -3,12 +3,15 @@
 // stage's own defaults (the paper's values where the paper gives them, measured values where
 // the classical segmenter needs others; the stage headers say which).
 
+#include <cmath>
+#include <optional>
 #include <string>
 
 #include "lcec/alignment/edge_alignment.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/discriminator/scene_discriminator.hpp"
 #include "lcec/matching/dpcm.hpp"
+#include "lcec/pipeline/prior.hpp"
 #include "lcec/pose/multi_scene.hpp"
 
 namespace lcec {
@@ -32,6 +35,17 @@ inline const char* to_string(CoarseStage stage) noexcept {
 }
 
 struct CalibrationOptions {
+  /// Where the camera is believed to be and how far off that may be: the coarse stage's
+  /// grids and centre box follow from it (edge_options_for), and a result at or beyond its
+  /// bounds is `on_prior_boundary`, not `success`. Unset: the first add_scene() guess with
+  /// the default uncertainty (15 deg, 1.5 m), else the default prior (front-facing, at the
+  /// cloud's origin).
+  std::optional<MountingPrior> prior;
+  /// Image-side stages (segmentation, Canny, distance transforms, DPCM) run on images whose
+  /// longest side is at most this many pixels, with the intrinsics scaled exactly
+  /// (Camera::resized); 0 keeps the camera's resolution. The pixel thresholds of the stages
+  /// were measured on KITTI's 1242x375, so larger images are brought to that scale.
+  int working_max_side = 1280;
   DiscriminatorOptions discriminator{};
   CoarseStage coarse = CoarseStage::global_search;
   EdgeAlignmentOptions edges{};
@@ -50,6 +64,10 @@ struct CalibrationOptions {
 
   /// Throws InvalidArgument naming the bad field (nested blocks name their own).
   void validate() const {
+    if (prior) prior->validate();
+    if (working_max_side != 0 && working_max_side < 64) {
+      throw InvalidArgument("CalibrationOptions::working_max_side must be 0 (full resolution) or >= 64, got " + std::to_string(working_max_side));
+    }
     discriminator.validate();
     edges.validate();
     matching.validate();

@@ -11,6 +11,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,6 +26,7 @@
 #include "lcec/discriminator/scene_discriminator.hpp"
 #include "lcec/matching/dpcm.hpp"
 #include "lcec/pipeline/calibration_options.hpp"
+#include "lcec/pipeline/prior.hpp"
 #include "lcec/pose/multi_scene.hpp"
 #include "lcec/projection/ground.hpp"
 #include "lcec/projection/layout.hpp"
@@ -33,12 +35,23 @@
 
 namespace lcec {
 
+namespace detail {
+
+/// Whether a camera model can be resized to a working resolution (PinholeCamera::resized).
+template <class Camera, class = void>
+struct has_resized : std::false_type {};
+template <class Camera>
+struct has_resized<Camera, std::void_t<decltype(std::declval<const Camera&>().resized(1, 1))>> : std::true_type {};
+
+}  // namespace detail
+
 enum class CalibrationStatus {
   success,
   no_scenes,           ///< solve() before any add_scene()
   coarse_failed,       ///< the dense edge alignment found no registration (reason says why)
   no_correspondences,  ///< DPCM matched nothing in any scene
   pose_failed,         ///< the multi-scene PnP found no pose
+  on_prior_boundary,   ///< the result is at or beyond the mounting prior's bounds (reason says where)
 };
 
 inline const char* to_string(CalibrationStatus status) noexcept {
@@ -48,6 +61,7 @@ inline const char* to_string(CalibrationStatus status) noexcept {
     case CalibrationStatus::coarse_failed: return "coarse_failed";
     case CalibrationStatus::no_correspondences: return "no_correspondences";
     case CalibrationStatus::pose_failed: return "pose_failed";
+    case CalibrationStatus::on_prior_boundary: return "on_prior_boundary";
   }
   return "unknown";
 }
@@ -80,7 +94,8 @@ struct CalibrationResult {
   Isometry3<Scalar> T_camera_lidar = Isometry3<Scalar>::Identity();
   /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar; NaN when unknown.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
-  Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began
+  MountingPrior prior;                                          ///< the prior the search was sized by
+  Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began (the prior's pose)
   Isometry3<Scalar> T_coarse = Isometry3<Scalar>::Identity();  ///< after the coarse stage
   double coarse_cost = std::numeric_limits<double>::quiet_NaN();  ///< mean truncated edge distance, px
   std::vector<SceneReport<Scalar>> scenes;
@@ -114,24 +129,38 @@ class Calibrator {
 
   explicit Calibrator(const Camera& camera, const CalibrationOptions& options = {}, Segmenter segmenter = {},
                       DepthEstimator depth_estimator = {})
-      : camera_(camera), options_(options), segmenter_(std::move(segmenter)), depth_estimator_(std::move(depth_estimator)) {
+      : camera_(camera), working_camera_(camera), options_(options), segmenter_(std::move(segmenter)), depth_estimator_(std::move(depth_estimator)) {
     check_camera_model<Camera>();
     check_segmenter<Segmenter>();
     check_depth_estimator<DepthEstimator>();
     options_.validate();
+    const int longest = std::max(camera.width(), camera.height());
+    if (options_.working_max_side > 0 && longest > options_.working_max_side) {
+      const double scale = static_cast<double>(options_.working_max_side) / static_cast<double>(longest);
+      const int width = std::max(1, static_cast<int>(std::lround(camera.width() * scale)));
+      const int height = std::max(1, static_cast<int>(std::lround(camera.height() * scale)));
+      if constexpr (detail::has_resized<Camera>::value) {
+        working_camera_ = camera.resized(width, height);
+      } else {
+        throw InvalidArgument("Calibrator: the camera model has no resized(width, height), so its " + std::to_string(camera.width()) + "x" +
+                              std::to_string(camera.height()) + " images cannot be brought to CalibrationOptions::working_max_side = " +
+                              std::to_string(options_.working_max_side) + "; set working_max_side = 0");
+      }
+    }
   }
 
   /// Called during solve() from worker threads (one call at a time) with each stage's news.
   void set_progress(Progress progress) { progress_ = std::move(progress); }
 
-  /// Stores a copy of the scene. Throws InvalidArgument (naming the scene) for an empty or
-  /// non-finite cloud, an image that is not the camera's size, or a non-finite guess.
+  /// Stores a copy of the scene (the image at the working resolution). Throws InvalidArgument
+  /// (naming the scene) for an empty or non-finite cloud, an image that is not the camera's
+  /// size, or a non-finite guess.
   template <class Cloud>
   SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image) {
     return store(cloud, image, std::nullopt);
   }
   /// With an initial guess of T_camera_lidar: the discriminator's views of this scene are
-  /// centred on it, the edge stage looks along its heading (levelled_edge_view), and the first
+  /// centred on it, the edge stage looks along its heading (levelled_edge_view, on a heading lattice), and the first
   /// guess given is where the search starts.
   template <class Cloud>
   SceneReport<Scalar> add_scene(const Cloud& cloud, const Image<Rgb8>& image, const Isometry3<Scalar>& initial_guess) {
@@ -141,6 +170,8 @@ class Calibrator {
   std::size_t size() const noexcept { return scenes_.size(); }
   const CalibrationOptions& options() const noexcept { return options_; }
   const Camera& camera() const noexcept { return camera_; }
+  /// The camera of the image-side stages: camera() resized to CalibrationOptions::working_max_side.
+  const Camera& working_camera() const noexcept { return working_camera_; }
 
   /// Runs every stage over the scenes added so far. Never throws for data it cannot
   /// calibrate: the status and reason say which stage gave up and why.
@@ -167,7 +198,9 @@ class Calibrator {
     if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
     detail::check_image_size(image, camera_, name.c_str());
     if (guess && !guess->matrix().allFinite()) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
-    scene.image = image;
+    scene.image = image.width() == working_camera_.width() && image.height() == working_camera_.height()
+                      ? image
+                      : resize_area(image, working_camera_.width(), working_camera_.height());
     scene.initial_guess = guess;
     scenes_.push_back(std::move(scene));
     SceneReport<Scalar> report;
@@ -184,6 +217,7 @@ class Calibrator {
   }
 
   Camera camera_;
+  Camera working_camera_;
   CalibrationOptions options_;
   Segmenter segmenter_;
   DepthEstimator depth_estimator_;
@@ -212,13 +246,19 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     return result;
   }
   const int threads = options_.num_threads;
-  result.T_start = front_facing_rotation<Scalar>();
-  for (const Scene& scene : scenes_) {
-    if (scene.initial_guess) {
-      result.T_start = *scene.initial_guess;
-      break;
+  const Camera& camera = working_camera_;
+  // The prior: the options', else the first guess with the default uncertainty, else the default.
+  if (options_.prior) {
+    result.prior = *options_.prior;
+  } else {
+    for (const Scene& scene : scenes_) {
+      if (scene.initial_guess) {
+        result.prior.T_camera_lidar = scene.initial_guess->template cast<double>();
+        break;
+      }
     }
   }
+  result.T_start = result.prior.T_camera_lidar.template cast<Scalar>();
   const auto centre_of = [&](std::size_t t) -> const Isometry3<Scalar>& {
     return scenes_[t].initial_guess ? *scenes_[t].initial_guess : result.T_start;
   };
@@ -233,7 +273,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   auto t_stage = Clock::now();
   std::vector<SceneDiscrimination<Scalar>> discrimination(n);
   detail::parallel_for(n, threads, [&](std::size_t t) {
-    discrimination[t] = scene_discriminator(scenes_[t].cloud, scenes_[t].image, camera_, segmenter_, depth_estimator_,
+    discrimination[t] = scene_discriminator(scenes_[t].cloud, scenes_[t].image, camera, segmenter_, depth_estimator_,
                                             options_.discriminator, &centre_of(t));
     SceneReport<Scalar>& scene = result.scenes[t];
     const SceneDiscrimination<Scalar>& d = discrimination[t];
@@ -256,24 +296,27 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   Isometry3<Scalar> T = result.T_start;
   if (options_.coarse != CoarseStage::none || options_.edge_term_weight > 0) {
     t_stage = Clock::now();
-    EdgeAlignmentOptions edge_options = options_.edges;
+    EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options_.edges);
+    const Eigen::Matrix<Scalar, 3, 1> lidar_origin = result.prior.lidar_origin.template cast<Scalar>();
     edge_options.num_threads = threads;
     edge_options.global_search = options_.coarse == CoarseStage::global_search;
     frames.resize(n);
     detail::parallel_for(n, threads, [&](std::size_t t) {
-      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera_, levelled_edge_view(centre_of(t)), edge_options);
+      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera, levelled_edge_view(centre_of(t), edge_options.view_heading_step_deg, lidar_origin), edge_options);
       result.scenes[t].edge_points = static_cast<int>(frames[t].size());
       report("edges", static_cast<int>(t), std::to_string(frames[t].size()) + " LiDAR edge points");
     });
     result.timings.edge_preparation = detail::seconds_since(t_stage);
     if (options_.coarse != CoarseStage::none) {
       t_stage = Clock::now();
-      const EdgeAlignmentResult<Scalar> coarse = align_edges(frames, camera_, result.T_start, edge_options);
+      const EdgeAlignmentResult<Scalar> coarse = align_edges(frames, camera, result.T_start, edge_options);
       result.timings.coarse_alignment = detail::seconds_since(t_stage);
       result.coarse_cost = coarse.cost;
       if (!coarse.ok()) {
-        result.status = CalibrationStatus::coarse_failed;
-        result.reason = "coarse edge alignment: " + coarse.reason;
+        result.status = coarse.on_centre_box ? CalibrationStatus::on_prior_boundary : CalibrationStatus::coarse_failed;
+        result.reason = coarse.on_centre_box ? "coarse edge alignment ended on the mounting prior's camera-centre bound (" +
+                                                   std::to_string(result.prior.centre_m) + " m per axis): the data prefer a pose the prior excludes"
+                                             : "coarse edge alignment: " + coarse.reason;
         result.T_camera_lidar = result.T_coarse = result.T_start;
         result.timings.total = detail::seconds_since(t_total);
         return result;
@@ -332,7 +375,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
       const bool is_spatial = job.pathway == Pathway::spatial;
       const CameraSide& side = is_spatial ? spatial_sides[job.scene] : textural_sides[job.scene];
       const std::vector<char>* exclude = is_spatial && !ground[job.scene].empty() ? &ground[job.scene] : nullptr;
-      views[k] = match_view(scenes_[job.scene].cloud, camera_, job.pose, side, segmenter_, dpcm, 0, found[k], exclude);
+      views[k] = match_view(scenes_[job.scene].cloud, camera, job.pose, side, segmenter_, dpcm, 0, found[k], exclude);
     });
     // Per scene, views in job order: view indices are local to the scene.
     std::vector<SceneCorrespondences<Scalar>> correspondences(n);
@@ -371,10 +414,10 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     t_stage = Clock::now();
     MultiSceneResult<Scalar> pose;
     if (options_.edge_term_weight > 0) {
-      const EdgeAlignmentTerm<Scalar, Camera> edge_term(frames, camera_, options_.edge_term_tau_px, options_.edge_term_weight);
-      pose = solve_multi_scene(correspondences, camera_, pose_options, edge_term);
+      const EdgeAlignmentTerm<Scalar, Camera> edge_term(frames, camera, options_.edge_term_tau_px, options_.edge_term_weight);
+      pose = solve_multi_scene(correspondences, camera, pose_options, edge_term);
     } else {
-      pose = solve_multi_scene(correspondences, camera_, pose_options);
+      pose = solve_multi_scene(correspondences, camera, pose_options);
     }
     result.timings.pose += detail::seconds_since(t_stage);
     for (std::size_t t = 0; t < n && t < pose.scenes.size(); ++t) {
@@ -398,7 +441,13 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     report("pose", -1, "round " + std::to_string(round + 1) + ": " + std::to_string(pose.refinement.iterations) + " LM iterations");
   }
   result.T_camera_lidar = T;
-  result.status = CalibrationStatus::success;
+  const std::string outside = result.prior.boundary_reason(T);
+  if (!outside.empty()) {
+    result.status = CalibrationStatus::on_prior_boundary;
+    result.reason = outside + ": the data prefer a pose the prior excludes (widen the prior, or check the inputs)";
+  } else {
+    result.status = CalibrationStatus::success;
+  }
   result.timings.total = detail::seconds_since(t_total);
   return result;
 }

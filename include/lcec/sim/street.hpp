@@ -604,6 +604,10 @@ struct StreetOptions {
   LidarModel lidar = LidarModel::hdl64();
   PinholeCamerad camera = kitti_like_camera();
   Isometry3d T_camera_lidar = default_T_camera_lidar();
+  /// The frame the clouds are given in: points are written as T_cloud_lidar * p_lidar, and the
+  /// sequence's truth is then T_camera_lidar * T_cloud_lidar^-1 (identity: the LiDAR's own
+  /// frame; a vehicle frame puts the sensor metres from the cloud's origin).
+  Isometry3d T_cloud_lidar = Isometry3d::Identity();
   double scene_spacing_m = 7.0;
   double lidar_height_m = 1.73;
   double image_noise = 2.0;  // standard deviation of the pixel noise, 8-bit units
@@ -628,6 +632,10 @@ struct StreetOptions {
     if (!T_camera_lidar.matrix().allFinite() || !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-9) || !(R.determinant() > 0)) {
       throw InvalidArgument("StreetOptions::T_camera_lidar must be finite with a rotation part");
     }
+    const Eigen::Matrix3d Rc = T_cloud_lidar.linear();
+    if (!T_cloud_lidar.matrix().allFinite() || !(Rc.transpose() * Rc).isApprox(Eigen::Matrix3d::Identity(), 1e-9) || !(Rc.determinant() > 0)) {
+      throw InvalidArgument("StreetOptions::T_cloud_lidar must be finite with a rotation part");
+    }
     if (!std::isfinite(scene_spacing_m) || !(scene_spacing_m > 0)) throw InvalidArgument("StreetOptions::scene_spacing_m must be finite and > 0");
     if (!std::isfinite(lidar_height_m) || !(lidar_height_m > 0.2 && lidar_height_m < 5.0)) {
       throw InvalidArgument("StreetOptions::lidar_height_m must be in (0.2, 5) m");
@@ -651,6 +659,8 @@ struct SimScene {
 
 struct StreetSequence {
   PinholeCamerad camera;
+  /// The truth a calibration of these clouds must find: camera from the clouds' frame
+  /// (StreetOptions::T_camera_lidar * T_cloud_lidar^-1).
   Isometry3d T_camera_lidar = Isometry3d::Identity();
   std::vector<SimScene> scenes;
 };
@@ -779,12 +789,106 @@ inline StreetSequence make_street_sequence(const StreetOptions& options = {}) {
   const StreetWorld world = make_street_world(street_length(options), options.seed);
   StreetSequence sequence;
   sequence.camera = options.camera;
-  sequence.T_camera_lidar = options.T_camera_lidar;
+  sequence.T_camera_lidar = options.T_camera_lidar * options.T_cloud_lidar.inverse();
   const std::vector<Isometry3d> poses = street_trajectory(options);
+  const bool moved = !options.T_cloud_lidar.isApprox(Isometry3d::Identity(), 0.0);
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    sequence.scenes.push_back(render_scene(world, poses[i], options, detail::mix_seed(options.seed, 100 + i)));
+    SimScene scene = render_scene(world, poses[i], options, detail::mix_seed(options.seed, 100 + i));
+    if (moved) {
+      const Eigen::Matrix3f R = options.T_cloud_lidar.linear().cast<float>();
+      const Eigen::Vector3f t = options.T_cloud_lidar.translation().cast<float>();
+      for (PointXYZI& p : scene.cloud) {
+        const Eigen::Vector3f q = R * Eigen::Vector3f(p.x, p.y, p.z) + t;
+        p.x = q.x();
+        p.y = q.y();
+        p.z = q.z();
+      }
+    }
+    sequence.scenes.push_back(std::move(scene));
   }
   return sequence;
+}
+
+/// A camera-LiDAR rig as users have them: the camera, the mounting (truth), the frame the
+/// clouds come in, and the nominal mounting a user would state as the prior's pose
+/// (camera from the clouds' frame; the truth differs from it by a few degrees and centimetres).
+struct Rig {
+  std::string name;
+  PinholeCamerad camera = kitti_like_camera();
+  Isometry3d T_camera_lidar = default_T_camera_lidar();
+  Isometry3d T_cloud_lidar = Isometry3d::Identity();
+  Isometry3d nominal_T_camera_cloud = front_facing_rotation<double>();
+  /// Where the LiDAR nominally sits in the clouds' frame (MountingPrior::lidar_origin).
+  Eigen::Vector3d nominal_lidar_origin = Eigen::Vector3d::Zero();
+
+  /// Applies the rig to street options (camera, mounting, cloud frame).
+  void apply(StreetOptions& options) const {
+    options.camera = camera;
+    options.T_camera_lidar = T_camera_lidar;
+    options.T_cloud_lidar = T_cloud_lidar;
+  }
+};
+
+namespace detail {
+
+/// T_camera_frame of a camera at `centre` (frame coordinates) looking along the heading
+/// `yaw_deg` about the frame's z axis, level, then turned by `tilt` (a small mounting error,
+/// left-multiplied in the camera frame).
+inline Isometry3d camera_at(const Eigen::Vector3d& centre, double yaw_deg, const Eigen::Matrix3d& tilt = Eigen::Matrix3d::Identity()) {
+  const Eigen::Matrix3d R =
+      tilt * front_facing_rotation<double>().linear() * Eigen::AngleAxisd(-yaw_deg * EIGEN_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Isometry3d T = Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = -R * centre;
+  return T;
+}
+
+inline Eigen::Matrix3d small_tilt(double angle_deg, const Eigen::Vector3d& axis) {
+  return Eigen::AngleAxisd(angle_deg * EIGEN_PI / 180.0, axis.normalized()).toRotationMatrix();
+}
+
+}  // namespace detail
+
+/// KITTI's: 1242x375 pinhole, the camera 0.27 m ahead of the LiDAR, clouds in the LiDAR frame.
+inline Rig kitti_rig() {
+  Rig rig;
+  rig.name = "kitti";
+  return rig;
+}
+
+/// Clouds in a vehicle frame (origin on the ground below the rear axle, x forward): the
+/// LiDAR 1.0 m ahead of it at 1.73 m, a 1920x1280 camera with lens distortion 2.2 m ahead of
+/// it at 1.5 m, 2.66 m from the clouds' origin, mounted 1.5 deg off its nominal pose.
+inline Rig vehicle_frame_rig() {
+  Rig rig;
+  rig.name = "vehicle";
+  RadTanDistortion<double> distortion;
+  distortion.k1 = -0.12;
+  distortion.k2 = 0.03;
+  distortion.p1 = 4e-4;
+  distortion.p2 = -3e-4;
+  rig.camera = PinholeCamerad(1060, 1060, 962.3, 641.7, 1920, 1280, distortion);
+  rig.T_cloud_lidar.translation() = Eigen::Vector3d(1.0, 0.0, 1.73);
+  const Eigen::Vector3d camera_in_vehicle(2.23, 0.04, 1.48);
+  const Isometry3d T_camera_vehicle = detail::camera_at(camera_in_vehicle, 0.0, detail::small_tilt(1.5, Eigen::Vector3d(0.4, 1.0, -0.3)));
+  rig.T_camera_lidar = T_camera_vehicle * rig.T_cloud_lidar;
+  rig.nominal_T_camera_cloud = detail::camera_at(Eigen::Vector3d(2.2, 0.0, 1.5), 0.0);
+  rig.nominal_lidar_origin = Eigen::Vector3d(1.0, 0.0, 1.7);
+  return rig;
+}
+
+/// A camera looking left (yaw 90 deg), 1920x1200 with lens distortion, 0.4 m left of the
+/// LiDAR and 0.2 m below it, mounted 2 deg off its nominal pose; clouds in the LiDAR frame.
+inline Rig side_camera_rig() {
+  Rig rig;
+  rig.name = "side";
+  RadTanDistortion<double> distortion;
+  distortion.k1 = -0.08;
+  distortion.k2 = 0.01;
+  rig.camera = PinholeCamerad(1000, 1000, 958.6, 601.2, 1920, 1200, distortion);
+  rig.T_camera_lidar = detail::camera_at(Eigen::Vector3d(0.05, 0.42, -0.2), 90.0, detail::small_tilt(2.0, Eigen::Vector3d(-0.5, 0.8, 0.3)));
+  rig.nominal_T_camera_cloud = detail::camera_at(Eigen::Vector3d(0.0, 0.4, -0.2), 90.0);
+  return rig;
 }
 
 }  // namespace lcec::sim
