@@ -44,6 +44,10 @@ Sources (at most one; none = the built-in synthetic street sequence):
     --scenes N                  number of scenes (default 10)
     --beams 64|32|16            LiDAR model (default 64)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
+    --rig kitti|vehicle|side    the mounting (default kitti): vehicle = clouds in a vehicle
+                                frame, camera 2.66 m from their origin, 1920x1280 distorted;
+                                side = a camera looking left, 1920x1200 distorted. The prior's
+                                pose is the rig's nominal mounting
   --kitti-raw DIR [--frames a:b[:step]]
                               a KITTI raw drive (image_02/data, velodyne_points/data, calib
                               files in DIR/calib, DIR or the date folder above)
@@ -53,6 +57,10 @@ Sources (at most one; none = the built-in synthetic street sequence):
   --kitti-object DIR --ids 000001,000002
                               KITTI object frames; DIR holds calib/, image_2/, velodyne/
                               (e.g. kitti_object/training)
+  --nuscenes JSON|DIR [--camera CAM_FRONT]
+                              one nuScenes sample (calibration.json or its folder) and one of
+                              its cameras; the prior's pose is the camera's nominal mounting
+                              (LIDAR_TOP's +y is forward)
   --pcd FILE --image FILE --intrinsics JSON [--extrinsics JSON]
                               one OpenCalib frame; the extrinsics, when given, are the
                               ground truth of the error report
@@ -114,6 +122,8 @@ struct Args {
   std::optional<FrameSlice> frames;
   std::vector<std::string> ids;
   std::string pcd, image, intrinsics, extrinsics;
+  std::string nuscenes, nuscenes_camera = "CAM_FRONT";  // calibration.json (or its folder), channel
+  std::string rig = "kitti";
   int scenes = 10, beams = 64;
   std::uint64_t seed = 0;
   std::optional<lcec::Isometry3d> initial;
@@ -209,7 +219,7 @@ Args parse_args(int argc, char** argv) {
   std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
   const std::vector<std::string> switches = {"--quiet", "--help"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
-                                           "--extrinsics", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
+                                           "--extrinsics", "--nuscenes", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
                                            "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
@@ -233,7 +243,7 @@ Args parse_args(int argc, char** argv) {
   const auto has = [&](const char* flag) { return given.count(flag) > 0; };
 
   std::vector<std::string> sources;
-  for (const char* flag : {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd"}) {
+  for (const char* flag : {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--nuscenes"}) {
     if (has(flag)) sources.push_back(flag);
   }
   if (sources.size() > 1) throw UsageError("two sources: " + sources[0] + " and " + sources[1] + "; give one");
@@ -244,7 +254,16 @@ Args parse_args(int argc, char** argv) {
   only_with("--frames", {"kitti-raw", "kitti360"}, "--kitti-raw and --kitti360");
   only_with("--ids", {"kitti-object"}, "--kitti-object");
   for (const char* flag : {"--image", "--intrinsics", "--extrinsics"}) only_with(flag, {"pcd"}, "--pcd");
-  for (const char* flag : {"--scenes", "--beams"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
+  for (const char* flag : {"--scenes", "--beams", "--rig"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
+  only_with("--camera", {"nuscenes"}, "--nuscenes");
+  if (has("--nuscenes")) {
+    args.nuscenes = given["--nuscenes"];
+    if (has("--camera")) args.nuscenes_camera = given["--camera"];
+  }
+  if (has("--rig")) {
+    args.rig = given["--rig"];
+    if (!is_one_of(args.rig, {"kitti", "vehicle", "side"})) throw UsageError("--rig: must be kitti, vehicle or side, got '" + args.rig + "'");
+  }
 
   if (has("--kitti-raw") || has("--kitti360") || has("--kitti-object")) args.source_dir = given["--" + args.source];
   if (has("--frames")) args.frames = parse_frames(given["--frames"]);
@@ -340,6 +359,10 @@ struct Source {
   std::string description;
   lcec::PinholeCamerad camera;
   std::optional<lcec::Isometry3d> truth;
+  /// The sensors' nominal mounting, the prior's pose when no --initial is given (none: the
+  /// default prior, a forward camera at the cloud's origin).
+  std::optional<lcec::Isometry3d> nominal;
+  Eigen::Vector3d lidar_origin = Eigen::Vector3d::Zero();
   std::vector<std::string> names;
   std::function<Frame(std::size_t)> read;
   std::vector<fs::path> input_folders;  // never written to
@@ -433,16 +456,58 @@ Source pcd_source(const Args& args) {
   return source;
 }
 
+/// Heading (deg, about LiDAR z from LiDAR +x) of each nuScenes camera's nominal mounting: the
+/// car's forward axis is LIDAR_TOP's +y, the side cameras are turned 55 and 110 deg from it.
+std::optional<double> nuscenes_heading_deg(const std::string& channel) {
+  const std::map<std::string, double> yaw_from_forward = {{"CAM_FRONT", 0.0},         {"CAM_FRONT_LEFT", 55.0}, {"CAM_FRONT_RIGHT", -55.0},
+                                                          {"CAM_BACK", 180.0},        {"CAM_BACK_LEFT", 110.0}, {"CAM_BACK_RIGHT", -110.0}};
+  const auto it = yaw_from_forward.find(channel);
+  if (it == yaw_from_forward.end()) return std::nullopt;
+  return 90.0 + it->second;
+}
+
+Source nuscenes_source(const Args& args) {
+  const fs::path given(args.nuscenes);
+  const fs::path json = fs::is_directory(given) ? given / "calibration.json" : given;
+  const lcec::NuScenesSample sample = lcec::read_nuscenes_sample(json.string());
+  const lcec::NuScenesCamera& camera = sample.camera(args.nuscenes_camera);
+  Source source;
+  source.description = "nuScenes '" + json.string() + "', " + camera.name;
+  source.camera = camera.calibration.camera;
+  source.truth = camera.calibration.T_camera_lidar;
+  if (const auto heading = nuscenes_heading_deg(camera.name)) {
+    lcec::Isometry3d nominal = lcec::front_facing_rotation<double>();
+    nominal.linear() = nominal.linear() * Eigen::AngleAxisd(-*heading * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    source.nominal = nominal;
+  }
+  source.names = {camera.name};
+  source.read = [lidar = sample.lidar_file, image = camera.image_file, name = camera.name](std::size_t) {
+    return Frame{name, lcec::read_nuscenes_bin(lidar), lcec::read_image_rgb(image)};
+  };
+  source.input_folders = {json.parent_path().empty() ? fs::path(".") : json.parent_path()};
+  return source;
+}
+
 Source synthetic_source(const Args& args, bool quiet) {
   lcec::sim::StreetOptions options;
   options.scenes = args.scenes;
   options.seed = args.seed;
   options.lidar = lcec::sim::LidarModel::with_beams(args.beams);
+  const lcec::sim::Rig rig = args.rig == "vehicle" ? lcec::sim::vehicle_frame_rig()
+                             : args.rig == "side"  ? lcec::sim::side_camera_rig()
+                                                   : lcec::sim::kitti_rig();
+  rig.apply(options);
+  // Larger images render at one ray per pixel (the working resolution averages them anyway).
+  if (std::max(options.camera.width(), options.camera.height()) > 1280) options.supersample = 1;
   if (!quiet) std::cerr << "generating " << args.scenes << " synthetic scenes (" << args.beams << " beams, seed " << args.seed << ")\n";
   auto sequence = std::make_shared<lcec::sim::StreetSequence>(lcec::sim::make_street_sequence(options));
   Source source;
-  source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + std::to_string(args.beams) + " beams, seed " +
-                       std::to_string(args.seed);
+  source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + std::to_string(args.beams) + " beams, " +
+                       rig.name + " rig, seed " + std::to_string(args.seed);
+  if (args.rig != "kitti") {
+    source.nominal = rig.nominal_T_camera_cloud;
+    source.lidar_origin = rig.nominal_lidar_origin;
+  }
   source.camera = sequence->camera;
   source.truth = sequence->T_camera_lidar;
   for (std::size_t k = 0; k < sequence->scenes.size(); ++k) source.names.push_back("scene " + std::to_string(k));
@@ -458,6 +523,7 @@ Source open_source(const Args& args) {
   if (args.source == "kitti-raw" || args.source == "kitti360") return kitti_sequence_source(args);
   if (args.source == "kitti-object") return kitti_object_source(args);
   if (args.source == "pcd") return pcd_source(args);
+  if (args.source == "nuscenes") return nuscenes_source(args);
   return synthetic_source(args, args.quiet);
 }
 
@@ -598,11 +664,18 @@ int run(const Args& args) {
     guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
   }
   lcec::CalibrationOptions options = args.options;
-  if (args.prior) {
+  if (args.prior || source.nominal || !source.lidar_origin.isZero()) {
     lcec::MountingPrior prior;
-    if (guess) prior.T_camera_lidar = *guess;
-    prior.rotation_deg = args.prior->first;
-    prior.centre_m = args.prior->second;
+    if (guess) {
+      prior.T_camera_lidar = *guess;
+    } else if (source.nominal) {
+      prior.T_camera_lidar = *source.nominal;
+    }
+    if (args.prior) {
+      prior.rotation_deg = args.prior->first;
+      prior.centre_m = args.prior->second;
+    }
+    prior.lidar_origin = source.lidar_origin;
     options.prior = prior;
   }
   lcec::Calibrator<double> calibrator(source.camera, options);

@@ -7,7 +7,8 @@
 # 0.2 m off ("wrong+success"), then the no-guess run beside it. The KITTI sequences are split:
 # frames 0:5 are the ones the defaults were tuned on, 5:10 the ones reported.
 #   scripts/prior-protocol.sh [-n N] [-b lcec-calibrate] [SET ...]
-# SET: raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual sim (default: all).
+# SET: raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle
+# sim-side (default: all). The simulator sets use --seed for the starts and the scenes alike.
 # Data from $LCEC_DATA_DIR, else ../shared/data beside the checkout.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +18,7 @@ while [ $# -gt 0 ]; do
   case $1 in
     -n) n=$2; shift 2 ;;
     -b) bin=$2; shift 2 ;;
-    -h|--help) sed -n 2,11p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -27,7 +28,7 @@ if [ -z "$bin" ]; then
   bin=build/demo/examples/lcec-calibrate
 fi
 sets=("$@")
-[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual sim)
+[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle sim-side)
 
 args_of() {
   case $1 in
@@ -38,7 +39,10 @@ args_of() {
     object) echo "--kitti-object $data/kitti_object/training --ids 000001" ;;
     pjlab-auto) echo "--pcd $data/pjlab_opencalib/scene_auto/calib.pcd --image $data/pjlab_opencalib/scene_auto/calib.png --intrinsics $data/pjlab_opencalib/scene_auto/center_camera-intrinsic.json --extrinsics $data/pjlab_opencalib/scene_auto/top_center_lidar-to-center_camera-extrinsic.json" ;;
     pjlab-manual) echo "--pcd $data/pjlab_opencalib/scene_manual/0.pcd --image $data/pjlab_opencalib/scene_manual/0.png --intrinsics $data/pjlab_opencalib/scene_manual/center_camera-intrinsic.json --extrinsics $data/pjlab_opencalib/scene_manual/top_center_lidar-to-center_camera-extrinsic.json" ;;
+    nuscenes) echo "--nuscenes $data/nuscenes_mini_sample --camera CAM_FRONT" ;;
     sim) echo "--scenes 10" ;;
+    sim-vehicle) echo "--scenes 10 --rig vehicle" ;;
+    sim-side) echo "--scenes 10 --rig side" ;;
     *) echo "prior-protocol: unknown set '$1'" >&2; return 1 ;;
   esac
 }

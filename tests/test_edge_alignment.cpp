@@ -191,7 +191,7 @@ TEST_CASE("align_edges recovers the truth from 10 deg / 1 m") {
                    << " m; cost " << result.cost);
   CHECK(start_error.geodesic_deg == doctest::Approx(10.0).epsilon(1e-6));
   CHECK(start_error.translation_m == doctest::Approx(1.0).epsilon(1e-6));
-  CHECK(result.hypotheses.size() <= 20);
+  CHECK(result.hypotheses.size() <= 41);  // the start and 10 rotations x 4 centres
   // The brief asked for 0.05 deg / 1 cm; measured (edge_alignment.hpp defaults of this
   // commit, Release, GCC): 0.109 deg / 2.03 cm. That is the floor of the objective here, not
   // a search failure: refining from the truth itself ends 0.048 deg / 1.5 cm away (mostly

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <doctest/doctest.h>
+#include <stb_image_write.h>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -23,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "lcec/io/image_io.hpp"
 #include "lcec/io/lidar_bin.hpp"
 #include "test_data.hpp"
 #include "test_helpers.hpp"
@@ -397,6 +399,31 @@ TEST_CASE("open_kitti_raw: calibration in DRIVE/calib or in DRIVE itself") {
   }
 }
 
+TEST_CASE("open_kitti_raw: JPEG images and a calibration without S_rect (the size comes from the images)") {
+  LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
+  const fs::path drive = make_official_kitti_raw_tree(data_path);
+  const fs::path date = drive.parent_path();
+  const lcec::FrameSequence reference = lcec::open_kitti_raw(data_path);
+  for (const std::string id : {"0000000008", "0000000004"}) {
+    const fs::path png = drive / "image_02" / "data" / (id + ".png");
+    const lcec::Image<lcec::Rgb8> image = lcec::read_image_rgb(png.string());
+    fs::remove(png);
+    const std::string jpg = (drive / "image_02" / "data" / (id + ".jpg")).string();
+    REQUIRE(stbi_write_jpg(jpg.c_str(), image.width(), image.height(), 3, image.data(), 90) != 0);
+  }
+  write_text(date / "calib_cam_to_cam.txt", replace_line(read_text(date / "calib_cam_to_cam.txt"), "S_rect_02", ""));
+  const lcec::FrameSequence sequence = lcec::open_kitti_raw(drive.string());
+  REQUIRE(sequence.size() == 2);
+  CHECK(sequence.image_files[0].substr(sequence.image_files[0].size() - 4) == ".jpg");
+  CHECK(sequence.calibration.camera.width() == 1242);
+  CHECK(sequence.calibration.camera.height() == 375);
+  LCEC_CHECK_NEAR(sequence.calibration.T_camera_lidar.matrix(), reference.calibration.T_camera_lidar.matrix(), 0.0);
+  CHECK(lcec::read_image_rgb(sequence.image_files[1]).width() == 1242);
+  // Without S_rect and without an image to take the size from, the key is reported missing.
+  CHECK_THROWS_WITH_AS(lcec::read_kitti_raw_calibration((date / "calib_cam_to_cam.txt").string(), (date / "calib_velo_to_cam.txt").string()),
+                       doctest::Contains("S_rect_02"), lcec::FormatError);
+}
+
 TEST_CASE("open_kitti_raw: folders without frames are an IoError naming the folder") {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path drive = fresh_dir("raw_empty") / "2011_09_26_drive_0002_sync";
@@ -426,7 +453,7 @@ TEST_CASE("open_kitti_raw: folders without frames are an IoError naming the fold
     write_text(drive / "image_02" / "data" / "0000000002.png", "");
     const std::string message = message_of<lcec::IoError>([&] { lcec::open_kitti_raw(drive.string()); });
     CHECK_MESSAGE(contains(message, "(1 .bin files)"), message);
-    CHECK_MESSAGE(contains(message, "(1 .png files)"), message);
+    CHECK_MESSAGE(contains(message, "(1 .png / .jpg files)"), message);
   }
   SUBCASE("not a folder") {
     const std::string missing = (drive / "nowhere").string();

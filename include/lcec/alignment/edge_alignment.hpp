@@ -105,7 +105,10 @@ struct EdgeAlignmentOptions {
   double translation_step_m = 0.25;
   int translation_level = 1;
   double translation_tau_px = 10.0;
-  int keep_per_rotation = 2;
+  // 4, not 2: the camera-centre grid ranks cells poorly when near points dominate (the
+  // synthetic vehicle rig from 5 deg / 0.5 m starts: 7/10 with 2, 9/10 with 4; KITTI raw
+  // frames 0-4 stayed 10/10 at 5 deg / 0.5 m and 10 deg / 1 m).
+  int keep_per_rotation = 4;
 
   // (3) refinement
   std::vector<double> tau_schedule_px{20.0, 10.0, 5.0, 3.0};
@@ -591,6 +594,11 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
     starts.push_back(T_start);
     start_costs.push_back(0.0);
   } else {
+    // The start itself is a hypothesis too: the grids' costs are flat at their coarse level
+    // when near points dominate (the synthetic vehicle rig: the 20 grid hypotheses refined to
+    // 1.4 deg or worse, while the LM from the 1.5 deg nominal start reached 0.05 deg).
+    starts.push_back(T_start);
+    start_costs.push_back(detail::edge_cost(frames, camera, T_start, options.translation_level, options.translation_tau_px, 1));
     // (1) Rotation grid, left rotations about the camera centre, scored with far points when asked.
     detail::PointSubsets far;
     if (options.far_range_m > 0) {

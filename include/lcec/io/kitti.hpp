@@ -42,6 +42,7 @@
 #include "lcec/io/calibration.hpp"
 #include "lcec/io/detail/calib_text.hpp"
 #include "lcec/io/detail/file.hpp"
+#include "lcec/io/image_io.hpp"
 
 namespace lcec {
 
@@ -169,7 +170,7 @@ inline std::map<std::string, std::string> list_files_by_stem(const std::filesyst
   return files;
 }
 
-/// Pairs the .bin scans of `lidar_folder` with the .png images of `image_folder` by frame
+/// Pairs the .bin scans of `lidar_folder` with the .png (or .jpg) images of `image_folder` by frame
 /// id, in frame order. Frames present in only one folder are left out. Throws IoError
 /// (naming `what` and both folders) when a folder is missing or no frame pairs.
 inline void pair_frames(const std::filesystem::path& lidar_folder, const std::filesystem::path& image_folder, const std::string& what,
@@ -184,14 +185,17 @@ inline void pair_frames(const std::filesystem::path& lidar_folder, const std::fi
     throw IoError(what + ": no frames: " + missing + (has_lidar || has_images ? " does" : " do") + " not exist");
   }
   const std::map<std::string, std::string> scans = list_files_by_stem(lidar_folder, ".bin");
-  const std::map<std::string, std::string> images = list_files_by_stem(image_folder, ".png");
+  // PNG (KITTI's own) or JPEG (re-encoded or other rigs' drives in KITTI's layout); a PNG
+  // wins where a frame has both.
+  std::map<std::string, std::string> images = list_files_by_stem(image_folder, ".png");
+  for (const char* extension : {".jpg", ".jpeg", ".JPG", ".JPEG"}) images.merge(list_files_by_stem(image_folder, extension));
   std::vector<std::string> ids;
   for (const auto& scan : scans) {
     if (images.count(scan.first) != 0) ids.push_back(scan.first);
   }
   if (ids.empty()) {
     throw IoError(what + ": no frames: no frame id has both a scan in '" + lidar_folder.string() + "' (" + std::to_string(scans.size()) +
-                  " .bin files) and an image in '" + image_folder.string() + "' (" + std::to_string(images.size()) + " .png files)");
+                  " .bin files) and an image in '" + image_folder.string() + "' (" + std::to_string(images.size()) + " .png / .jpg files)");
   }
   std::sort(ids.begin(), ids.end(), frame_id_less);
   sequence.frame_ids = ids;
@@ -201,6 +205,19 @@ inline void pair_frames(const std::filesystem::path& lidar_folder, const std::fi
     sequence.lidar_files.push_back(scans.at(id));
     sequence.image_files.push_back(images.at(id));
   }
+}
+
+/// The image extent of a KITTI calibration: `key` ("S_rect_02: width height") when the file
+/// has it, else the size of `image_file` (drives in KITTI's layout from other rigs often omit
+/// S_rect). Throws FormatError when neither gives one.
+inline std::pair<int, int> kitti_image_size(const CalibText& text, const std::string& key, const std::string& image_file) {
+  if (text.has(key) || image_file.empty()) {
+    const std::vector<double> size = text.numbers(key, 2);
+    return {image_extent_from_file(size[0], text.source() + ": " + key + " width"),
+            image_extent_from_file(size[1], text.source() + ": " + key + " height")};
+  }
+  const ImageInfo info = read_image_info(image_file);
+  return {info.width, info.height};
 }
 
 /// The first of `candidates` that is a folder; empty when none is.
@@ -230,8 +247,9 @@ inline std::string quoted_list(const std::vector<std::filesystem::path>& paths) 
 /// from `calib_velo_to_cam.txt`: R (3x3, row-major) and T (3), Velodyne -> unrectified
 /// camera 0. T_cam0rect_velo = R_rect_00 (as 4x4) * [R | T]; camera N by the baseline rule
 /// (file comment). Errors: see the file comment.
+/// Without S_rect_0N in the file the image size is that of `size_image` (when given).
 inline CameraLidarCalibration read_kitti_raw_calibration(const std::string& cam_to_cam_file, const std::string& velo_to_cam_file,
-                                                         int camera_index = 2) {
+                                                         int camera_index = 2, const std::string& size_image = "") {
   detail::check_kitti_camera_index(camera_index, "read_kitti_raw_calibration");
   const detail::CalibText cam_to_cam = detail::CalibText::read(cam_to_cam_file, "KITTI raw camera calibration");
   const detail::CalibText velo_to_cam = detail::CalibText::read(velo_to_cam_file, "KITTI raw Velodyne calibration");
@@ -239,9 +257,7 @@ inline CameraLidarCalibration read_kitti_raw_calibration(const std::string& cam_
 
   const Eigen::Matrix<double, 3, 4> P = cam_to_cam.matrix<3, 4>("P_rect" + suffix);
   const Eigen::Matrix3d R_rect_00 = cam_to_cam.matrix<3, 3>("R_rect_00");
-  const std::vector<double> size = cam_to_cam.numbers("S_rect" + suffix, 2);
-  const int width = detail::image_extent_from_file(size[0], cam_to_cam.source() + ": S_rect" + suffix + " width");
-  const int height = detail::image_extent_from_file(size[1], cam_to_cam.source() + ": S_rect" + suffix + " height");
+  const auto [width, height] = detail::kitti_image_size(cam_to_cam, "S_rect" + suffix, size_image);
 
   const Eigen::Matrix3d R = velo_to_cam.matrix<3, 3>("R");
   const Eigen::Vector3d T = velo_to_cam.matrix<3, 1>("T");
@@ -291,11 +307,12 @@ inline FrameSequence open_kitti_raw(const std::string& drive_dir, int camera_ind
 
   FrameSequence sequence;
   sequence.name = drive_name;
-  sequence.calibration = read_kitti_raw_calibration((calib_folder / "calib_cam_to_cam.txt").string(),
-                                                    (calib_folder / "calib_velo_to_cam.txt").string(), camera_index);
   const std::filesystem::path lidar_folder = drive / "velodyne_points" / "data";
   const std::filesystem::path image_folder = drive / ("image_0" + std::to_string(camera_index)) / "data";
   detail::pair_frames(lidar_folder, image_folder, what, sequence);
+  sequence.calibration = read_kitti_raw_calibration((calib_folder / "calib_cam_to_cam.txt").string(),
+                                                    (calib_folder / "calib_velo_to_cam.txt").string(), camera_index,
+                                                    sequence.image_files.front());
   return sequence;
 }
 
@@ -306,15 +323,15 @@ inline FrameSequence open_kitti_raw(const std::string& drive_dir, int camera_ind
 /// camera 0 -> Velodyne transform. T_cam0rect_velo = R_rect_00 (as 4x4) * inverse(cam_to_velo),
 /// then the baseline rule (P_rect_00's 4th column is zero: no shift). Errors: see the file
 /// comment.
-inline CameraLidarCalibration read_kitti360_calibration(const std::string& perspective_file, const std::string& cam_to_velo_file) {
+/// Without S_rect_00 in the file the image size is that of `size_image` (when given).
+inline CameraLidarCalibration read_kitti360_calibration(const std::string& perspective_file, const std::string& cam_to_velo_file,
+                                                        const std::string& size_image = "") {
   const detail::CalibText perspective = detail::CalibText::read(perspective_file, "KITTI-360 perspective calibration");
   const detail::CalibText cam_to_velo = detail::CalibText::read(cam_to_velo_file, "KITTI-360 camera-to-Velodyne calibration");
 
   const Eigen::Matrix<double, 3, 4> P = perspective.matrix<3, 4>("P_rect_00");
   const Eigen::Matrix3d R_rect_00 = perspective.matrix<3, 3>("R_rect_00");
-  const std::vector<double> size = perspective.numbers("S_rect_00", 2);
-  const int width = detail::image_extent_from_file(size[0], perspective.source() + ": S_rect_00 width");
-  const int height = detail::image_extent_from_file(size[1], perspective.source() + ": S_rect_00 height");
+  const auto [width, height] = detail::kitti_image_size(perspective, "S_rect_00", size_image);
 
   const Eigen::Matrix<double, 3, 4> M_velo_cam0 = cam_to_velo.keyless_matrix<3, 4>();
   const Isometry3d T_velo_cam0 = detail::rigid_from_file(M_velo_cam0.leftCols<3>(), M_velo_cam0.col(3), cam_to_velo.source());
@@ -370,9 +387,9 @@ inline FrameSequence open_kitti360(const std::string& dir) {
 
   FrameSequence sequence;
   sequence.name = name.string();
-  sequence.calibration =
-      read_kitti360_calibration((calib_folder / "perspective.txt").string(), (calib_folder / "calib_cam_to_velo.txt").string());
   detail::pair_frames(lidar_folder, image_folder, what, sequence);
+  sequence.calibration = read_kitti360_calibration((calib_folder / "perspective.txt").string(),
+                                                   (calib_folder / "calib_cam_to_velo.txt").string(), sequence.image_files.front());
   return sequence;
 }
 
