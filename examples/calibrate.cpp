@@ -650,7 +650,7 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
   if (error) std::cout << *error << "\n";
 }
 
-int run(const Args& args) {
+int run(Args& args) {
   // Checked before the source is read, which may take a while.
   refuse_output_file(args.output);
   const auto t_read = std::chrono::steady_clock::now();
@@ -663,7 +663,9 @@ int run(const Args& args) {
     lcec::Random random(args.seed);
     guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
   }
-  lcec::CalibrationOptions options = args.options;
+  // args.options is filled in place: a copy of the disengaged optional prior trips GCC 12's
+  // -Wmaybe-uninitialized.
+  lcec::CalibrationOptions& options = args.options;
   if (args.prior || source.nominal || !source.lidar_origin.isZero()) {
     lcec::MountingPrior prior;
     if (guess) {
@@ -723,7 +725,7 @@ int run(const Args& args) {
 
 int main(int argc, char** argv) {
   try {
-    const Args args = parse_args(argc, argv);
+    Args args = parse_args(argc, argv);
     if (args.help) {
       std::cout << kHelp;
       return 0;

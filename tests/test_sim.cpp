@@ -14,6 +14,7 @@
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/image.hpp"
+#include "lcec/core/metrics.hpp"
 #include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/projection/layout.hpp"
@@ -268,6 +269,42 @@ TEST_CASE("LiDAR points project onto camera pixels of the same depth") {
   INFO(agree << " of " << in_image << " points agree");
   CHECK(in_image > 1500);
   CHECK(agree >= 0.95 * in_image);
+}
+
+TEST_CASE("rigs: clouds in a vehicle frame and a sideways camera keep points and pixels consistent") {
+  for (const sim::Rig& rig : {sim::vehicle_frame_rig(), sim::side_camera_rig()}) {
+    CAPTURE(rig.name);
+    sim::StreetOptions options = small_options();
+    rig.apply(options);
+    options.camera = rig.camera.resized(rig.camera.width() / 4, rig.camera.height() / 4);  // cheap to render, same distortion
+    const sim::StreetSequence sequence = sim::make_street_sequence(options);
+    // The truth maps the clouds' frame: T_camera_lidar * T_cloud_lidar^-1.
+    CHECK(sequence.T_camera_lidar.isApprox(rig.T_camera_lidar * rig.T_cloud_lidar.inverse(), 1e-12));
+    // The nominal mounting is a few degrees and centimetres from the truth, as a user's would be.
+    const lcec::CalibrationError<double> nominal = lcec::calibration_error(rig.nominal_T_camera_cloud, sequence.T_camera_lidar);
+    CHECK(nominal.geodesic_deg > 1.0);
+    CHECK(nominal.geodesic_deg < 3.0);
+    CHECK(nominal.translation_m < 0.1);
+    // The sensor sits at the nominal LiDAR origin of the clouds' frame.
+    CHECK((rig.T_cloud_lidar.translation() - rig.nominal_lidar_origin).norm() < 0.05);
+    const sim::SimScene& scene = sequence.scenes[1];
+    int in_image = 0, agree = 0;
+    for (const lcec::PointXYZI& p : scene.cloud) {
+      const Eigen::Vector3d pc = sequence.T_camera_lidar * Eigen::Vector3d(p.x, p.y, p.z);
+      Eigen::Vector2d uv;
+      if (!sequence.camera.project(pc, uv) || !sequence.camera.in_image(uv)) continue;
+      ++in_image;
+      const float depth = scene.depth(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
+      agree += std::abs(depth - pc.z()) < 0.02 * pc.z() + 0.05;
+    }
+    INFO(agree << " of " << in_image << " points agree");
+    CHECK(in_image > 1000);
+    CHECK(agree >= 0.9 * in_image);
+  }
+  // A cloud frame that is not rigid is refused by name.
+  sim::StreetOptions bad = small_options();
+  bad.T_cloud_lidar.linear() *= 2.0;
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("T_cloud_lidar"), lcec::InvalidArgument);
 }
 
 TEST_CASE("the image: sky bright at the top, textured, with texture edges that are not depth edges") {
