@@ -121,10 +121,12 @@ struct EdgeAlignmentOptions {
   double selection_tau_px = 3.0;
 
   /// The heading lattice of the LiDAR edge view (levelled_edge_view) the Calibrator extracts
-  /// edges from, degrees; 0 = the guess's own heading. 20: guesses within 10 deg of a lattice
-  /// heading give the same edges, and the 150 px view margin still covers a camera 10 deg
-  /// from its view at KITTI's focal length.
-  double view_heading_step_deg = 20.0;
+  /// edges from, degrees; 0 = the guess's own heading. 22.5: the usual mountings (forward,
+  /// sideways, backwards) lie on the lattice, guesses within 11.25 deg of one give the same
+  /// edges, and the 150 px view margin about covers a camera that far from its view at
+  /// KITTI's focal length. (With 20, a camera looking sideways sat half-way between the 80
+  /// and 100 deg views, and 5 deg starts picked either: 4/5 and 2/5 from 5 and 10 deg.)
+  double view_heading_step_deg = 22.5;
 
   /// false: no grids, only the refinement from the start (a local alignment).
   bool global_search = true;
