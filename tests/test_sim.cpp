@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
@@ -42,6 +43,24 @@ sim::StreetOptions small_options(bool noise = false) {
   }
   return options;
 }
+
+/// Of the scene's LiDAR points that the truth projects into the image: how many there are,
+/// and how many land on a pixel whose camera depth matches theirs. Rounding to the pixel
+/// centre moves along surfaces: 2% + 5 cm; occluded points (seen by the LiDAR, hidden from
+/// the camera) and silhouettes fail it.
+std::pair<int, int> depth_agreement(const sim::StreetSequence& sequence, const sim::SimScene& scene) {
+  int in_image = 0, agree = 0;
+  for (const lcec::PointXYZI& p : scene.cloud) {
+    const Eigen::Vector3d pc = sequence.T_camera_lidar * Eigen::Vector3d(p.x, p.y, p.z);
+    Eigen::Vector2d uv;
+    if (!sequence.camera.project(pc, uv) || !sequence.camera.in_image(uv)) continue;
+    ++in_image;
+    const float depth = scene.depth(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
+    agree += std::abs(depth - pc.z()) < 0.02 * pc.z() + 0.05;
+  }
+  return {in_image, agree};
+}
+
 
 bool same_cloud(const std::vector<lcec::PointXYZI>& a, const std::vector<lcec::PointXYZI>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(lcec::PointXYZI)) == 0;
@@ -254,18 +273,7 @@ TEST_CASE("points per scan for 64, 32 and 16 beams") {
 TEST_CASE("LiDAR points project onto camera pixels of the same depth") {
   const sim::StreetOptions options = small_options();
   const sim::StreetSequence sequence = sim::make_street_sequence(options);
-  const sim::SimScene& scene = sequence.scenes[1];
-  int in_image = 0, agree = 0;
-  for (const lcec::PointXYZI& p : scene.cloud) {
-    const Eigen::Vector3d pc = sequence.T_camera_lidar * Eigen::Vector3d(p.x, p.y, p.z);
-    Eigen::Vector2d uv;
-    if (!sequence.camera.project(pc, uv) || !sequence.camera.in_image(uv)) continue;
-    ++in_image;
-    const float depth = scene.depth(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
-    // Rounding to the pixel centre moves along surfaces: 2% + 5 cm; occluded points (seen
-    // by the LiDAR, hidden from the camera 0.27 m away) and silhouettes fail it.
-    agree += std::abs(depth - pc.z()) < 0.02 * pc.z() + 0.05;
-  }
+  const auto [in_image, agree] = depth_agreement(sequence, sequence.scenes[1]);
   INFO(agree << " of " << in_image << " points agree");
   CHECK(in_image > 1500);
   CHECK(agree >= 0.95 * in_image);
@@ -287,16 +295,7 @@ TEST_CASE("rigs: clouds in a vehicle frame and a sideways camera keep points and
     CHECK(nominal.translation_m < 0.1);
     // The sensor sits at the nominal LiDAR origin of the clouds' frame.
     CHECK((rig.T_cloud_lidar.translation() - rig.nominal_lidar_origin).norm() < 0.05);
-    const sim::SimScene& scene = sequence.scenes[1];
-    int in_image = 0, agree = 0;
-    for (const lcec::PointXYZI& p : scene.cloud) {
-      const Eigen::Vector3d pc = sequence.T_camera_lidar * Eigen::Vector3d(p.x, p.y, p.z);
-      Eigen::Vector2d uv;
-      if (!sequence.camera.project(pc, uv) || !sequence.camera.in_image(uv)) continue;
-      ++in_image;
-      const float depth = scene.depth(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
-      agree += std::abs(depth - pc.z()) < 0.02 * pc.z() + 0.05;
-    }
+    const auto [in_image, agree] = depth_agreement(sequence, sequence.scenes[1]);
     INFO(agree << " of " << in_image << " points agree");
     CHECK(in_image > 1000);
     CHECK(agree >= 0.9 * in_image);
