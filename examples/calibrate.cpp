@@ -95,6 +95,10 @@ Stages:
                               0 = full resolution); the intrinsics are scaled exactly
   --threads N                 worker threads, 0 = all cores (default 0); same result at any N
 
+Deliberately broken input (to test the quality verdict, which should not say success):
+  --pair-shift K              scan k is paired with image k + K (mod the frame count)
+  --focal-scale F             the camera's fx and fy are multiplied by F (0.5 to 2)
+
 Output:
   --output DIR                result.json, overlay_before.png, overlay_after.png
                               (default lcec_calibrate_out; created; never an input folder)
@@ -130,6 +134,10 @@ struct Args {
   std::optional<std::pair<double, double>> initial_error;  // degrees, metres
   std::optional<std::pair<double, double>> prior;          // degrees, metres
   lcec::CalibrationOptions options;
+  // Deliberately broken inputs, to test the verdict: scan k with image k + pair_shift, and
+  // the camera's focal lengths scaled.
+  int pair_shift = 0;
+  double focal_scale = 1.0;
   std::string output = "lcec_calibrate_out";
   bool quiet = false, help = false;
 };
@@ -221,7 +229,7 @@ Args parse_args(int argc, char** argv) {
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
                                            "--extrinsics", "--nuscenes", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
                                            "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
-                                           "--threads", "--output"};
+                                           "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
     return std::find(list.begin(), list.end(), s) != list.end();
   };
@@ -311,6 +319,11 @@ Args parse_args(int argc, char** argv) {
   }
 
   lcec::CalibrationOptions& options = args.options;
+  if (has("--pair-shift")) args.pair_shift = static_cast<int>(parse_integer("--pair-shift", given["--pair-shift"], 0, 100000));
+  if (has("--focal-scale")) {
+    args.focal_scale = parse_double("--focal-scale", given["--focal-scale"]);
+    if (!(args.focal_scale >= 0.5 && args.focal_scale <= 2.0)) throw UsageError("--focal-scale: expected a factor in [0.5, 2]");
+  }
   if (has("--working-size")) options.working_max_side = static_cast<int>(parse_integer("--working-size", given["--working-size"], 0, 100000));
   if (has("--coarse")) {
     const std::string& c = given["--coarse"];
@@ -511,9 +524,11 @@ Source synthetic_source(const Args& args, bool quiet) {
   source.camera = sequence->camera;
   source.truth = sequence->T_camera_lidar;
   for (std::size_t k = 0; k < sequence->scenes.size(); ++k) source.names.push_back("scene " + std::to_string(k));
-  // Each scene is handed over once: move it out instead of holding two copies.
-  source.read = [sequence](std::size_t k) {
+  // Each scene is handed over once: move it out instead of holding two copies (--pair-shift
+  // reads every scene twice, so it copies).
+  source.read = [sequence, copy = args.pair_shift != 0](std::size_t k) {
     lcec::sim::SimScene& scene = sequence->scenes[k];
+    if (copy) return Frame{"scene " + std::to_string(k), scene.cloud, scene.image};
     return Frame{"scene " + std::to_string(k), std::move(scene.cloud), std::move(scene.image)};
   };
   return source;
@@ -590,6 +605,23 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> sigmas(const Eigen::Matrix<double, 6
   return {s.head<3>() / kDeg, s.tail<3>()};
 }
 
+std::string json_offset(const lcec::PoseOffset& o) {
+  return "{\"rotation_deg\": " + json_array(o.rotation_deg) + ", \"centre_m\": " + json_array(o.centre_m) + "}";
+}
+
+std::string json_quality(const lcec::QualityReport& q) {
+  std::string s = "{\"verdict\": " + json_string(lcec::to_string(q.verdict)) + ", \"reason\": " + json_string(q.reason) +
+                  ", \"sigma\": {\"rotation_deg\": " + json_array(q.sigma_rotation_deg) + ", \"centre_m\": " + json_array(q.sigma_centre_m) +
+                  "}, \"independent_estimates\": " + std::to_string(q.independent_estimates) + ", \"edge_shift\": " + json_offset(q.edge_shift) +
+                  ", \"coarse_offset\": " + json_offset(q.coarse_offset);
+  for (const auto& [name, offsets] : {std::pair{"scene_pnp", &q.scene_pnp}, std::pair{"scene_edges", &q.scene_edges}}) {
+    s += std::string(", \"") + name + "\": [";
+    for (std::size_t k = 0; k < offsets->size(); ++k) s += (k ? ", " : "") + json_offset((*offsets)[k]);
+    s += "]";
+  }
+  return s + "}";
+}
+
 void write_json(const std::string& path, const Source& source, const lcec::CalibrationResult<double>& result,
                 const std::optional<lcec::CalibrationError<double>>& error, double reading_seconds) {
   const Eigen::Quaterniond q(result.T_camera_lidar.linear());
@@ -601,11 +633,12 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
     << ",\n  \"quaternion_wxyz\": " << json_array(Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()))
     << ",\n  \"translation_m\": " << json_array(result.T_camera_lidar.translation())
     << ",\n  \"sigma\": {\"rotation_deg\": " << json_array(sigma_r) << ", \"translation_m\": " << json_array(sigma_t) << "}"
+    << ",\n  \"quality\": " << json_quality(result.quality)
     << ",\n  \"prior\": {\"rotation_deg\": " << json_number(result.prior.rotation_deg) << ", \"centre_m\": " << json_number(result.prior.centre_m) << "}"
     << ",\n  \"T_start\": " << json_matrix(result.T_start) << ",\n  \"T_coarse\": " << json_matrix(result.T_coarse)
     << ",\n  \"timings_s\": {\"reading\": " << json_number(reading_seconds) << ", \"discriminator\": " << json_number(t.discriminator)
     << ", \"edge_preparation\": " << json_number(t.edge_preparation) << ", \"coarse_alignment\": " << json_number(t.coarse_alignment)
-    << ", \"matching\": " << json_number(t.matching) << ", \"pose\": " << json_number(t.pose) << ", \"total\": " << json_number(t.total)
+    << ", \"matching\": " << json_number(t.matching) << ", \"pose\": " << json_number(t.pose) << ", \"quality\": " << json_number(t.quality) << ", \"total\": " << json_number(t.total)
     << "},\n  \"n_intensity\": " << result.n_intensity << ",\n  \"n_depth\": " << result.n_depth
     << ",\n  \"correspondences\": " << result.correspondences << ",\n  \"rounds\": " << result.rounds << ",\n  \"scenes\": [";
   for (std::size_t k = 0; k < result.scenes.size(); ++k) {
@@ -616,7 +649,10 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
       << ", \"reliable_correspondences\": " << s.reliable_correspondences << ", \"note\": " << json_string(s.note) << "}";
   }
   j << "\n  ]";
-  if (source.truth) j << ",\n  \"T_camera_lidar_truth\": " << json_matrix(*source.truth);
+  if (source.truth) {
+    j << ",\n  \"T_camera_lidar_truth\": " << json_matrix(*source.truth)
+      << ",\n  \"error_per_axis\": " << json_offset(lcec::pose_offset(result.T_camera_lidar, *source.truth));
+  }
   if (error) {
     const lcec::CalibrationError<double>& e = *error;
     j << ",\n  \"error\": {\"rotation_deg\": " << json_number(e.rotation_deg) << ", \"yaw_deg\": " << json_number(e.yaw_deg)
@@ -632,7 +668,7 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
 }
 
 void print_result(const lcec::CalibrationResult<double>& result, const std::optional<lcec::CalibrationError<double>>& error,
-                  double reading_seconds) {
+                  const std::optional<lcec::Isometry3d>& truth, double reading_seconds) {
   const Eigen::Quaterniond q(result.T_camera_lidar.linear());
   const Eigen::Vector3d t = result.T_camera_lidar.translation();
   const auto [sigma_r, sigma_t] = sigmas(result.covariance);
@@ -642,12 +678,19 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
             << std::setprecision(6) << result.T_camera_lidar.matrix() << "\nquaternion (w x y z): " << q.w() << " " << q.x() << " " << q.y()
             << " " << q.z() << "\ntranslation (m): " << t.x() << " " << t.y() << " " << t.z() << std::setprecision(4)
             << "\nprior: " << result.prior.rotation_deg << " deg / " << result.prior.centre_m << " m around the start"
-            << "\n1-sigma: rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"
+            << "\nquality: " << lcec::to_string(result.quality.verdict) << (result.quality.reason.empty() ? "" : " (" + result.quality.reason + ")")
+            << "\n1-sigma (independent estimates): rotation " << result.quality.sigma_rotation_deg.transpose()
+            << " deg (camera x y z), camera centre " << result.quality.sigma_centre_m.transpose() << " m (cloud x y z)"
+            << "\n1-sigma (joint cost curvature only): rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"
             << "\ncorrespondences: " << result.correspondences << " from " << result.n_intensity << " intensity and " << result.n_depth
             << " depth views, " << result.rounds << " rounds" << std::setprecision(3) << "\ntimings (s): reading " << reading_seconds
             << ", discriminator " << s.discriminator << ", edge preparation " << s.edge_preparation << ", coarse " << s.coarse_alignment
-            << ", matching " << s.matching << ", pose " << s.pose << ", calibration total " << s.total << "\n";
+            << ", matching " << s.matching << ", pose " << s.pose << ", quality " << s.quality << ", calibration total " << s.total << "\n";
   if (error) std::cout << *error << "\n";
+  if (truth) {
+    const lcec::PoseOffset e = lcec::pose_offset(result.T_camera_lidar, *truth);
+    std::cout << std::setprecision(4) << "error per axis: rotation " << e.rotation_deg.transpose() << " deg, camera centre " << e.centre_m.transpose() << " m\n";
+  }
 }
 
 int run(Args& args) {
@@ -680,6 +723,10 @@ int run(Args& args) {
     prior.lidar_origin = source.lidar_origin;
     options.prior = prior;
   }
+  if (args.focal_scale != 1.0) {
+    const lcec::PinholeCamerad& c = source.camera;
+    source.camera = lcec::PinholeCamerad(c.fx() * args.focal_scale, c.fy() * args.focal_scale, c.cx(), c.cy(), c.width(), c.height(), c.distortion());
+  }
   lcec::Calibrator<double> calibrator(source.camera, options);
   if (!args.quiet) {
     calibrator.set_progress([](const lcec::CalibrationProgress& p) {
@@ -689,6 +736,9 @@ int run(Args& args) {
   std::optional<Frame> first;
   for (std::size_t k = 0; k < source.names.size(); ++k) {
     Frame frame = source.read(k);
+    if (args.pair_shift % static_cast<int>(source.names.size()) != 0) {
+      frame.image = source.read((k + static_cast<std::size_t>(args.pair_shift)) % source.names.size()).image;
+    }
     if (guess) {
       calibrator.add_scene(frame.cloud, frame.image, *guess);
     } else {
@@ -706,7 +756,7 @@ int run(Args& args) {
   std::optional<lcec::CalibrationError<double>> error;
   if (source.truth) error = lcec::calibration_error(result.T_camera_lidar, *source.truth);
   std::cout << "source: " << source.description << "\n";
-  print_result(result, error, reading_seconds);
+  print_result(result, error, source.truth, reading_seconds);
 
   const fs::path out(args.output);
   write_json((out / "result.json").string(), source, result, error, reading_seconds);

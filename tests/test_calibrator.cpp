@@ -19,6 +19,11 @@
 #include "lcec/sim/street.hpp"
 #include "test_helpers.hpp"
 
+#if LCEC_TEST_HAVE_IO
+#include "lcec/io.hpp"
+#include "test_data.hpp"
+#endif
+
 namespace {
 
 using lcec::test::contains;
@@ -86,6 +91,15 @@ TEST_CASE("Calibrator: synthetic 64-beam street, 10 scenes, no initial guess") {
   CHECK(result.covariance.isApprox(result.covariance.transpose(), 1e-9));
   CHECK(Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(result.covariance).eigenvalues().minCoeff() > 0);
   CHECK(result.timings.total >= result.timings.coarse_alignment);
+  // The verdict vouches for it, and the independent estimates' sigma covers the real error
+  // on every axis within 3 sigma.
+  CHECK(result.quality.verdict == lcec::Verdict::reliable);
+  CHECK(result.quality.independent_estimates == 10);
+  const lcec::PoseOffset real = lcec::pose_offset(result.T_camera_lidar, sequence.T_camera_lidar);
+  for (int axis = 0; axis < 3; ++axis) {
+    CHECK(std::abs(real.rotation_deg(axis)) <= 3 * result.quality.sigma_rotation_deg(axis));
+    CHECK(std::abs(real.centre_m(axis)) <= 3 * result.quality.sigma_centre_m(axis));
+  }
 }
 
 TEST_CASE("Calibrator: bit-identical at 1 and 2 threads") {
@@ -97,6 +111,20 @@ TEST_CASE("Calibrator: bit-identical at 1 and 2 threads") {
   CHECK(same_bits(one.T_coarse, two.T_coarse));
   CHECK(same_bits(one.T_camera_lidar, two.T_camera_lidar));
   CHECK(one.correspondences == two.correspondences);
+  CHECK(one.quality.verdict == two.quality.verdict);
+  CHECK(one.quality.sigma_rotation_deg == two.quality.sigma_rotation_deg);
+  CHECK(one.quality.sigma_centre_m == two.quality.sigma_centre_m);
+}
+
+TEST_CASE("Calibrator: scans paired with other scenes' images give a pose it does not vouch for") {
+  const lcec::sim::StreetSequence& sequence = street_64();
+  lcec::CalibrationOptions options;
+  lcec::Calibrator<double> calibrator(sequence.camera, options);
+  for (std::size_t t = 0; t < 4; ++t) calibrator.add_scene(sequence.scenes[t].cloud, sequence.scenes[(t + 1) % 4].image);
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
+  MESSAGE(std::string(lcec::to_string(result.status)) << " (" << result.reason << "): " << error.rotation_deg << " deg / " << error.translation_m << " m");
+  CHECK_FALSE(result.ok());
 }
 
 TEST_CASE("Calibrator: a depth estimator turns the spatial pathway on") {
@@ -238,3 +266,26 @@ TEST_CASE("Calibrator: images larger than the working resolution are calibrated 
   CHECK(error.rotation_deg <= 0.15);
   CHECK(error.translation_m <= 0.04);
 }
+
+#if LCEC_TEST_HAVE_IO
+// The whole calibration on the 10 KITTI raw frames of ../shared/data, with no initial guess.
+// Measured 0.156 deg / 0.022 m (bench_calibrator); the bound is issue 7's goal, 0.25 deg / 0.05 m.
+TEST_CASE("Calibrator: KITTI raw, 10 frames, no initial guess") {
+  LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
+  const lcec::FrameSequence drive = lcec::open_kitti_raw(data_path);
+  REQUIRE(drive.size() >= 10);
+  lcec::Calibrator<double> calibrator(drive.calibration.camera);
+  for (std::size_t f = 0; f < 10; ++f) {
+    calibrator.add_scene(lcec::read_velodyne_bin(drive.lidar_files[f]), lcec::read_image_rgb(drive.image_files[f]));
+  }
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  REQUIRE_MESSAGE(result.ok(), std::string(lcec::to_string(result.status)) << ": " << result.reason);
+  const lcec::CalibrationError coarse = lcec::calibration_error(result.T_coarse, drive.calibration.T_camera_lidar);
+  const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, drive.calibration.T_camera_lidar);
+  MESSAGE("coarse " << coarse.rotation_deg << " deg / " << coarse.translation_m << " m; final " << error.rotation_deg << " deg / "
+                    << error.translation_m << " m; " << result.correspondences << " correspondences, " << result.timings.total << " s");
+  CHECK(error.rotation_deg <= 0.25);
+  CHECK(error.translation_m <= 0.05);
+  CHECK(result.correspondences > 1000);
+}
+#endif

@@ -12,6 +12,7 @@
 #include "lcec/discriminator/scene_discriminator.hpp"
 #include "lcec/matching/dpcm.hpp"
 #include "lcec/pipeline/prior.hpp"
+#include "lcec/pipeline/quality.hpp"
 #include "lcec/pose/multi_scene.hpp"
 
 namespace lcec {
@@ -58,6 +59,9 @@ struct CalibrationOptions {
   /// joint refinement of Eq. (10); 0 leaves them out.
   double edge_term_weight = 0.0;
   double edge_term_tau_px = 3.0;
+  /// The truth-free verdict (pipeline/quality.hpp): a pose it does not vouch for is
+  /// `unreliable`, not `success`.
+  QualityOptions quality{};
   /// Threads for scenes, views and hypotheses; 0 = hardware concurrency. The result is the
   /// same at any count. Overrides the num_threads of the nested blocks.
   int num_threads = 0;
@@ -81,6 +85,7 @@ struct CalibrationOptions {
     if (!(edge_term_tau_px > 0) || !std::isfinite(edge_term_tau_px)) {
       throw InvalidArgument("CalibrationOptions::edge_term_tau_px must be finite and > 0, got " + std::to_string(edge_term_tau_px));
     }
+    quality.validate();
     if (num_threads < 0) throw InvalidArgument("CalibrationOptions::num_threads must be >= 0, got " + std::to_string(num_threads));
   }
 };

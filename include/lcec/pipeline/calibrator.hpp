@@ -27,6 +27,7 @@
 #include "lcec/matching/dpcm.hpp"
 #include "lcec/pipeline/calibration_options.hpp"
 #include "lcec/pipeline/prior.hpp"
+#include "lcec/pipeline/quality.hpp"
 #include "lcec/pose/multi_scene.hpp"
 #include "lcec/projection/ground.hpp"
 #include "lcec/projection/layout.hpp"
@@ -52,6 +53,7 @@ enum class CalibrationStatus {
   no_correspondences,  ///< DPCM matched nothing in any scene
   pose_failed,         ///< the multi-scene PnP found no pose
   on_prior_boundary,   ///< the result is at or beyond the mounting prior's bounds (reason says where)
+  unreliable,          ///< a pose, but the quality report does not vouch for it (reason says why)
 };
 
 inline const char* to_string(CalibrationStatus status) noexcept {
@@ -62,6 +64,7 @@ inline const char* to_string(CalibrationStatus status) noexcept {
     case CalibrationStatus::no_correspondences: return "no_correspondences";
     case CalibrationStatus::pose_failed: return "pose_failed";
     case CalibrationStatus::on_prior_boundary: return "on_prior_boundary";
+    case CalibrationStatus::unreliable: return "unreliable";
   }
   return "unknown";
 }
@@ -84,7 +87,7 @@ struct SceneReport {
 
 /// Wall-clock seconds per stage of solve().
 struct StageTimings {
-  double discriminator = 0, edge_preparation = 0, coarse_alignment = 0, matching = 0, pose = 0, total = 0;
+  double discriminator = 0, edge_preparation = 0, coarse_alignment = 0, matching = 0, pose = 0, quality = 0, total = 0;
 };
 
 template <class Scalar>
@@ -92,7 +95,8 @@ struct CalibrationResult {
   CalibrationStatus status = CalibrationStatus::no_scenes;
   std::string reason;
   Isometry3<Scalar> T_camera_lidar = Isometry3<Scalar>::Identity();
-  /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar; NaN when unknown.
+  /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar, from the joint cost's
+  /// curvature alone; NaN when unknown. quality.sigma_* is the honest per-axis uncertainty.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
   MountingPrior prior;                                          ///< the prior the search was sized by
   Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began (the prior's pose)
@@ -103,6 +107,7 @@ struct CalibrationResult {
   int n_intensity = 0, n_depth = 0, correspondences = 0;
   int rounds = 0;  ///< matching rounds that gave a pose
   StageTimings timings;
+  QualityReport quality;  ///< the truth-free verdict and per-axis 1-sigma (pipeline/quality.hpp)
   bool ok() const noexcept { return status == CalibrationStatus::success; }
 };
 
@@ -294,9 +299,9 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   // 2. Coarse dense edge alignment over all scenes.
   std::vector<EdgeFrame<Scalar>> frames;
   Isometry3<Scalar> T = result.T_start;
+  EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options_.edges);
   if (options_.coarse != CoarseStage::none || options_.edge_term_weight > 0) {
     t_stage = Clock::now();
-    EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options_.edges);
     const Eigen::Matrix<Scalar, 3, 1> lidar_origin = result.prior.lidar_origin.template cast<Scalar>();
     edge_options.num_threads = threads;
     edge_options.global_search = options_.coarse == CoarseStage::global_search;
@@ -350,6 +355,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   // 4. Rounds of DPCM at views around the estimate, then the multi-scene PnP.
   MultiSceneOptions pose_options = options_.pose;
   pose_options.num_threads = threads;
+  std::vector<std::pair<bool, Isometry3<Scalar>>> scene_poses;  // of the last round that gave a pose
   for (int round = 0; round < options_.matching_rounds; ++round) {
     t_stage = Clock::now();
     struct Job {
@@ -437,14 +443,26 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     }
     T = pose.T_camera_lidar;
     result.covariance = pose.covariance;
+    scene_poses.clear();
+    for (const ScenePose<Scalar>& scene : pose.scenes) scene_poses.emplace_back(scene.ok(), scene.T_camera_lidar);
     result.rounds = round + 1;
     report("pose", -1, "round " + std::to_string(round + 1) + ": " + std::to_string(pose.refinement.iterations) + " LM iterations");
   }
   result.T_camera_lidar = T;
+  if (options_.quality.enabled) {
+    t_stage = Clock::now();
+    result.quality = assess_quality(T, result.T_coarse, scene_poses, std::move(frames), camera, edge_options, options_.quality, threads);
+    result.timings.quality = detail::seconds_since(t_stage);
+  } else {
+    result.quality.reason = "CalibrationOptions::quality.enabled is false";
+  }
   const std::string outside = result.prior.boundary_reason(T);
   if (!outside.empty()) {
     result.status = CalibrationStatus::on_prior_boundary;
     result.reason = outside + ": the data prefer a pose the prior excludes (widen the prior, or check the inputs)";
+  } else if (options_.quality.enabled && result.quality.verdict != Verdict::reliable) {
+    result.status = CalibrationStatus::unreliable;
+    result.reason = std::string("quality ") + to_string(result.quality.verdict) + ": " + result.quality.reason;
   } else {
     result.status = CalibrationStatus::success;
   }

@@ -1,0 +1,139 @@
+/// The miscalibration monitor's protocol (issue 13) on the shared KITTI raw and KITTI-360
+/// drives (10 frames each, from ../shared/data or LCEC_DATA_DIR) and the synthetic street
+/// (20 scenes): the truth perturbed by 0.5 deg / 5 cm and by 1 deg / 10 cm about random axes
+/// (`trials` seeds per level, each starting at another frame and cycling through the drive),
+/// the share detected as `drifted` within 10 frames and the mean delay; at the truth, the share
+/// of decided frames called `drifted` (false alarms) over every start; and the time per frame
+/// on one thread (edge preparation, then the monitor's own alignment and test).
+///   bench_monitor [trials per level, default 20]
+#include <lcec/core/metrics.hpp>
+#include <lcec/core/random.hpp>
+#include <lcec/pipeline/monitor.hpp>
+#include <lcec/sim/street.hpp>
+
+#ifdef LCEC_BENCH_HAVE_IO
+#include <lcec/io.hpp>
+#endif
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+struct Drive {
+  std::string name;
+  lcec::PinholeCamerad camera;
+  lcec::Isometry3d truth;
+  std::vector<std::vector<lcec::PointXYZI>> clouds;
+  std::vector<lcec::Image<lcec::Rgb8>> images;
+};
+
+/// Frames until the first `drifted` decision (0 = none within `frames`).
+int detection_delay(const std::vector<lcec::EdgeFrame<double>>& prepared, const lcec::PinholeCamerad& camera, const lcec::Isometry3d& T,
+                    std::size_t start, int frames) {
+  lcec::MiscalibrationMonitor<double> monitor(camera, T);
+  for (int k = 0; k < frames; ++k) {
+    if (monitor.push(prepared[(start + static_cast<std::size_t>(k)) % prepared.size()]).decision == lcec::MonitorDecision::drifted) return k + 1;
+  }
+  return 0;
+}
+
+void run(const Drive& drive, int trials) {
+  lcec::MonitorOptions options;
+  options.edges.num_threads = 1;
+  const lcec::MiscalibrationMonitor<double> at_truth(drive.camera, drive.truth, options);
+  std::vector<lcec::EdgeFrame<double>> prepared;
+  double prepare_s = 0;
+  for (std::size_t f = 0; f < drive.clouds.size(); ++f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    prepared.push_back(lcec::prepare_edge_frame(drive.clouds[f], drive.images[f], drive.camera, at_truth.view(), options.edges));
+    prepare_s += seconds_since(t0);
+  }
+  const std::size_t n = prepared.size();
+  // At the truth: every start, 3 passes through the drive.
+  int decided = 0, alarms = 0;
+  double push_s = 0;
+  int pushes = 0;
+  for (std::size_t start = 0; start < n; ++start) {
+    lcec::MiscalibrationMonitor<double> monitor(drive.camera, drive.truth, options);
+    for (std::size_t k = 0; k < 3 * n; ++k) {
+      lcec::EdgeFrame<double> frame = prepared[(start + k) % n];
+      const auto t0 = std::chrono::steady_clock::now();
+      const lcec::MonitorReport report = monitor.push(std::move(frame));
+      push_s += seconds_since(t0);
+      ++pushes;
+      if (report.decision == lcec::MonitorDecision::not_enough_evidence) continue;
+      ++decided;
+      alarms += report.decision == lcec::MonitorDecision::drifted;
+    }
+  }
+  std::printf("%s: %zu frames; at the truth %d of %d decided frames drifted (false alarms %.1f %%); per frame: edge preparation %.1f ms, monitor %.1f ms (1 thread)\n",
+              drive.name.c_str(), n, alarms, decided, decided ? 100.0 * alarms / decided : 0.0, 1e3 * prepare_s / static_cast<double>(n),
+              1e3 * push_s / pushes);
+  for (const auto& [deg, m] : {std::pair{0.5, 0.05}, std::pair{1.0, 0.1}}) {
+    int detected = 0, delay_sum = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+      lcec::Random random(static_cast<std::uint64_t>(trial) + 1);
+      const lcec::Isometry3d T = lcec::perturbed_pose(drive.truth, deg, m, random);
+      const int delay = detection_delay(prepared, drive.camera, T, static_cast<std::size_t>(trial) % n, 10);
+      if (delay > 0) {
+        ++detected;
+        delay_sum += delay;
+      }
+    }
+    std::printf("  perturbed %.1f deg / %.2f m: detected within 10 frames in %d of %d trials (%.0f %%), mean delay %.1f frames\n", deg, m, detected,
+                trials, 100.0 * detected / trials, detected ? static_cast<double>(delay_sum) / detected : 0.0);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
+  if (trials < 1) {
+    std::fprintf(stderr, "usage: bench_monitor [trials per level >= 1]\n");
+    return 2;
+  }
+  try {
+    std::vector<Drive> drives;
+#ifdef LCEC_BENCH_HAVE_IO
+    const char* env = std::getenv("LCEC_DATA_DIR");
+    const std::string data = (env != nullptr && *env != '\0') ? env : LCEC_DEFAULT_DATA_DIR;
+    for (const bool kitti360 : {false, true}) {
+      const std::string dir = data + (kitti360 ? "/kitti360_2013_05_28" : "/kitti_raw_2011_09_26");
+      try {
+        const lcec::FrameSequence sequence = kitti360 ? lcec::open_kitti360(dir) : lcec::open_kitti_raw(dir);
+        Drive drive{kitti360 ? "KITTI-360" : "KITTI raw", sequence.calibration.camera, sequence.calibration.T_camera_lidar, {}, {}};
+        for (std::size_t f = 0; f < sequence.size(); ++f) {
+          drive.clouds.push_back(lcec::read_velodyne_bin(sequence.lidar_files[f]));
+          drive.images.push_back(lcec::read_image_rgb(sequence.image_files[f]));
+        }
+        drives.push_back(std::move(drive));
+      } catch (const lcec::Error& e) {
+        std::printf("%s: skipped (%s)\n", dir.c_str(), e.what());
+      }
+    }
+#endif
+    lcec::sim::StreetOptions street;
+    street.scenes = 20;
+    lcec::sim::StreetSequence sequence = lcec::sim::make_street_sequence(street);
+    Drive sim{"synthetic street (64 beams, 20 scenes)", sequence.camera, sequence.T_camera_lidar, {}, {}};
+    for (lcec::sim::SimScene& scene : sequence.scenes) {
+      sim.clouds.push_back(std::move(scene.cloud));
+      sim.images.push_back(std::move(scene.image));
+    }
+    drives.push_back(std::move(sim));
+    for (const Drive& drive : drives) run(drive, trials);
+  } catch (const lcec::Error& e) {
+    std::fprintf(stderr, "bench_monitor: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

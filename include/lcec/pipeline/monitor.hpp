@@ -1,0 +1,205 @@
+#pragma once
+// Online miscalibration monitor (issue 13; after Levinson & Thrun, RSS 2013, who detect a
+// drifted extrinsic from the edge objective): per frame, the dense edge alignment of that
+// frame alone is refined from the current extrinsic, and where it goes is the frame's
+// evidence. A calibrated rig's frames scatter about zero (each frame's edge minimum has its
+// own bias); a drifted one's point back towards the truth, consistently. The decision is a
+// test on the mean offset over the last `window` frames: it must be both large (the practical
+// thresholds) and significant against the frames' own scatter (z standard errors).
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/camera.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/core/image.hpp"
+#include "lcec/core/point_traits.hpp"
+#include "lcec/core/se3.hpp"
+#include "lcec/pipeline/quality.hpp"
+
+namespace lcec {
+
+enum class MonitorDecision {
+  calibrated,           ///< the recent frames agree with the extrinsic
+  drifted,              ///< they consistently prefer another one (reason says by how much)
+  not_enough_evidence,  ///< too few usable frames in the window (reason says why)
+};
+
+inline const char* to_string(MonitorDecision decision) noexcept {
+  switch (decision) {
+    case MonitorDecision::calibrated: return "calibrated";
+    case MonitorDecision::drifted: return "drifted";
+    case MonitorDecision::not_enough_evidence: return "not_enough_evidence";
+  }
+  return "unknown";
+}
+
+struct MonitorOptions {
+  int window = 10;     ///< frames the test looks back over
+  int min_frames = 3;  ///< usable frames in the window needed for a decision
+  /// Drifted when the window's mean offset exceeds one of these (practical size)...
+  double drift_rotation_deg = 0.3;
+  double drift_centre_m = 0.15;
+  /// ...by more than `z` standard errors of the window's scatter (significance).
+  double z = 3.0;
+  /// Frames with fewer LiDAR edge points are skipped (note says so). KITTI frames keep
+  /// 90-150 after the linearity filter.
+  int min_edge_points = 50;
+  /// The per-frame alignment: one pyramid level, taus that see a 1 deg drift (~13 px at
+  /// KITTI's focal length) and end fine.
+  EdgeAlignmentOptions edges = [] {
+    EdgeAlignmentOptions o;
+    o.levels = 1;
+    o.rotation_level = o.translation_level = 0;
+    o.global_search = false;
+    o.tau_schedule_px = {10.0, 5.0, 3.0};
+    o.iterations_per_tau = 15;
+    return o;
+  }();
+  /// Where the LiDAR sits in the cloud's frame (MountingPrior::lidar_origin).
+  Eigen::Vector3d lidar_origin = Eigen::Vector3d::Zero();
+
+  void validate() const {
+    if (window < 2) throw InvalidArgument("MonitorOptions::window must be >= 2, got " + std::to_string(window));
+    if (min_frames < 2 || min_frames > window) throw InvalidArgument("MonitorOptions::min_frames must be in [2, window], got " + std::to_string(min_frames));
+    const auto positive = [](double value, const char* name) {
+      if (!(value > 0) || !std::isfinite(value)) throw InvalidArgument(std::string("MonitorOptions::") + name + " must be finite and > 0, got " + std::to_string(value));
+    };
+    positive(drift_rotation_deg, "drift_rotation_deg");
+    positive(drift_centre_m, "drift_centre_m");
+    positive(z, "z");
+    if (min_edge_points < 6) throw InvalidArgument("MonitorOptions::min_edge_points must be >= 6");
+    edges.validate();
+    if (!lidar_origin.allFinite()) throw InvalidArgument("MonitorOptions::lidar_origin must be finite");
+  }
+};
+
+/// What the monitor made of one frame, and its decision after it.
+struct MonitorReport {
+  bool used = false;           ///< the frame entered the window
+  std::string note;            ///< why it did not
+  PoseOffset offset;           ///< where the frame's edges put the extrinsic, from the current one
+  int frames_in_window = 0;    ///< usable frames the decision rests on
+  PoseOffset window_mean;      ///< their mean offset
+  MonitorDecision decision = MonitorDecision::not_enough_evidence;
+  std::string reason;
+};
+
+/// Watches a stream of frames for a drifted T_camera_lidar. Not thread-safe: one caller.
+///   MiscalibrationMonitor<double> monitor(camera, T_camera_lidar);
+///   for (each frame) if (monitor.push(cloud, image).decision == MonitorDecision::drifted) ...
+template <class Scalar = double, class Camera = PinholeCamera<Scalar>>
+class MiscalibrationMonitor {
+ public:
+  /// Throws InvalidArgument for a non-finite or non-rigid T_camera_lidar or bad options.
+  MiscalibrationMonitor(const Camera& camera, const Isometry3<Scalar>& T_camera_lidar, const MonitorOptions& options = {})
+      : camera_(camera), options_(options) {
+    check_camera_model<Camera>();
+    options_.validate();
+    set_extrinsic(T_camera_lidar);
+  }
+
+  /// A new extrinsic to watch (e.g. after a re-calibration): the window starts empty.
+  void set_extrinsic(const Isometry3<Scalar>& T_camera_lidar) {
+    const Eigen::Matrix<Scalar, 3, 3> R = T_camera_lidar.linear();
+    if (!T_camera_lidar.matrix().allFinite() || !(R.transpose() * R).isApprox(Eigen::Matrix<Scalar, 3, 3>::Identity(), Scalar(1e-4))) {
+      throw InvalidArgument("MiscalibrationMonitor: T_camera_lidar must be finite with a rotation part");
+    }
+    T_ = T_camera_lidar;
+    view_ = levelled_edge_view(T_, options_.edges.view_heading_step_deg, Eigen::Matrix<Scalar, 3, 1>(options_.lidar_origin.template cast<Scalar>()));
+    window_.clear();
+  }
+  const Isometry3<Scalar>& extrinsic() const noexcept { return T_; }
+
+  /// One frame (the image at the camera's size). Throws InvalidArgument naming the input for
+  /// an empty or non-finite cloud or a wrong-size image.
+  template <class Cloud>
+  MonitorReport push(const Cloud& cloud, const Image<Rgb8>& image) {
+    std::size_t count = 0;
+    for (const auto& p : cloud) {
+      if (!point_xyz<float>(p).allFinite()) throw InvalidArgument("MiscalibrationMonitor::push: cloud point " + std::to_string(count) + " has a non-finite coordinate");
+      ++count;
+    }
+    if (count == 0) throw InvalidArgument("MiscalibrationMonitor::push: the cloud is empty");
+    if (image.width() != camera_.width() || image.height() != camera_.height()) {
+      throw InvalidArgument("MiscalibrationMonitor::push: the image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
+                            ", the camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+    }
+    return push(prepare_edge_frame(cloud, image, camera_, view_, options_.edges));
+  }
+
+  /// A frame already prepared with prepare_edge_frame(cloud, image, camera, view(), options().edges).
+  MonitorReport push(EdgeFrame<Scalar> frame) {
+    MonitorReport report;
+    if (static_cast<int>(frame.size()) < options_.min_edge_points) {
+      report.note = std::to_string(frame.size()) + " LiDAR edge points, fewer than MonitorOptions::min_edge_points = " + std::to_string(options_.min_edge_points);
+    } else {
+      std::vector<EdgeFrame<Scalar>> one;
+      one.push_back(std::move(frame));
+      report.offset = pose_offset(refine_edge_alignment(one, camera_, T_, detail::camera_centre(T_), options_.edges), T_);
+      report.used = report.offset.finite();
+      if (!report.used) report.note = "the frame's alignment is not finite";
+    }
+    if (report.used) window_.push_back(report.offset);
+    while (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
+    decide(report);
+    return report;
+  }
+
+  /// The decision on the current window (not_enough_evidence before min_frames usable frames).
+  MonitorReport decision() const {
+    MonitorReport report;
+    decide(report);
+    return report;
+  }
+
+  /// The LiDAR edge view frames are prepared for.
+  const Isometry3<Scalar>& view() const noexcept { return view_; }
+  const MonitorOptions& options() const noexcept { return options_; }
+
+ private:
+  void decide(MonitorReport& report) const {
+    const int k = static_cast<int>(window_.size());
+    report.frames_in_window = k;
+    if (k < options_.min_frames) {
+      report.decision = MonitorDecision::not_enough_evidence;
+      report.reason = std::to_string(k) + " usable frame(s) in the window, a decision needs " + std::to_string(options_.min_frames);
+      return;
+    }
+    Eigen::Vector3d mean_r = Eigen::Vector3d::Zero(), mean_c = Eigen::Vector3d::Zero();
+    for (const PoseOffset& o : window_) {
+      mean_r += o.rotation_deg;
+      mean_c += o.centre_m;
+    }
+    mean_r /= k;
+    mean_c /= k;
+    double var_r = 0, var_c = 0;  // of the offsets' projections on the mean's direction
+    const Eigen::Vector3d dir_r = mean_r.normalized(), dir_c = mean_c.normalized();
+    for (const PoseOffset& o : window_) {
+      var_r += std::pow(dir_r.dot(o.rotation_deg - mean_r), 2);
+      var_c += std::pow(dir_c.dot(o.centre_m - mean_c), 2);
+    }
+    const double se_r = std::sqrt(var_r / (k - 1) / k), se_c = std::sqrt(var_c / (k - 1) / k);
+    report.window_mean.rotation_deg = mean_r;
+    report.window_mean.centre_m = mean_c;
+    const bool rotation = mean_r.norm() > options_.drift_rotation_deg && mean_r.norm() > options_.z * se_r;
+    const bool centre = mean_c.norm() > options_.drift_centre_m && mean_c.norm() > options_.z * se_c;
+    report.decision = rotation || centre ? MonitorDecision::drifted : MonitorDecision::calibrated;
+    report.reason = "mean offset over " + std::to_string(k) + " frames: " + std::to_string(mean_r.norm()) + " deg (+- " + std::to_string(se_r) + "), " +
+                    std::to_string(mean_c.norm()) + " m (+- " + std::to_string(se_c) + ")";
+  }
+
+  Camera camera_;
+  MonitorOptions options_;
+  Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
+  Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
+  std::deque<PoseOffset> window_;
+};
+
+}  // namespace lcec

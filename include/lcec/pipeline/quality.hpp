@@ -1,0 +1,200 @@
+#pragma once
+// The truth-free verdict on a calibration (issue 13): independent estimates of the same
+// extrinsic — one multi-view PnP per scene (DPCM's correspondences, Eq. 7) and one dense
+// edge alignment per scene — are compared with the joint result. Their spread about it gives
+// a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
+// cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
+// outliers nor the edge objective's bias); the joint edge alignment restarted from the
+// result says whether the dense and the sparse evidence agree.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/core/se3.hpp"
+#include "lcec/detail/parallel.hpp"
+
+namespace lcec {
+
+enum class Verdict {
+  reliable,             ///< the independent estimates agree with the result within the thresholds
+  unreliable,           ///< they do not (reason says which signal failed)
+  not_enough_evidence,  ///< too few independent estimates to judge (reason says why)
+};
+
+inline const char* to_string(Verdict verdict) noexcept {
+  switch (verdict) {
+    case Verdict::reliable: return "reliable";
+    case Verdict::unreliable: return "unreliable";
+    case Verdict::not_enough_evidence: return "not_enough_evidence";
+  }
+  return "unknown";
+}
+
+/// An estimate's offset from the result: the rotation vector of R_estimate R_result^T
+/// (degrees, about the camera's x y z) and the camera-centre difference (metres, in the
+/// cloud's frame). These are also the axes of QualityReport's sigmas.
+struct PoseOffset {
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool finite() const { return rotation_deg.allFinite() && centre_m.allFinite(); }
+};
+
+template <class Scalar>
+PoseOffset pose_offset(const Isometry3<Scalar>& estimate, const Isometry3<Scalar>& reference) {
+  const Isometry3<double> E = estimate.template cast<double>(), R = reference.template cast<double>();
+  PoseOffset offset;
+  offset.rotation_deg = so3_log<double>(E.linear() * R.linear().transpose()) * (180.0 / 3.14159265358979323846);
+  offset.centre_m = -E.linear().transpose() * E.translation() + R.linear().transpose() * R.translation();
+  return offset;
+}
+
+struct QualityOptions {
+  bool enabled = true;
+  /// Scenes with their own PnP pose needed for a verdict (one scene has nothing to agree with).
+  int min_independent_estimates = 2;
+  // The thresholds were read off the labelled runs of scripts/quality-protocol.sh on the
+  // tuning halves (KITTI raw and KITTI-360 frames 0:5, the 64-beam street): right runs
+  // (<= 0.5 deg / 0.1 m) had sigmas <= 0.095 deg / 0.028 m and edge shifts <= 0.07 deg /
+  // 0.024 m; the wrong ones that reached a verdict had a sigma >= 0.19 deg or 0.07 m.
+  /// A result is reliable when every per-axis 1-sigma is at most these...
+  double max_sigma_rotation_deg = 0.2;
+  double max_sigma_centre_m = 0.05;
+  /// ...and the joint edge alignment restarted from it stays within these.
+  double max_edge_shift_rotation_deg = 0.3;
+  double max_edge_shift_centre_m = 0.06;
+  /// Added in quadrature to every sigma: the bias both kinds of estimate share, which their
+  /// spread cannot show.
+  double sigma_floor_rotation_deg = 0.05;
+  double sigma_floor_centre_m = 0.01;
+  /// The joint edge alignment restarted from the result: the coarse stage's schedule, whose
+  /// 20 px sees a result ~1.5 deg off (with 5 px it moved a 1.5 deg error by 0.46 deg).
+  std::vector<double> shift_tau_schedule_px{20.0, 10.0, 5.0, 3.0};
+  /// The per-scene edge alignments: fine taus only, so that a scene's weaker
+  /// objective is probed near the result rather than left to wander.
+  std::vector<double> scene_tau_schedule_px{5.0, 3.0};
+
+  void validate() const {
+    if (min_independent_estimates < 2) {
+      throw InvalidArgument("QualityOptions::min_independent_estimates must be >= 2, got " + std::to_string(min_independent_estimates));
+    }
+    const auto positive = [](double value, const char* name) {
+      if (!(value > 0) || !std::isfinite(value)) throw InvalidArgument(std::string("QualityOptions::") + name + " must be finite and > 0, got " + std::to_string(value));
+    };
+    positive(max_sigma_rotation_deg, "max_sigma_rotation_deg");
+    positive(max_sigma_centre_m, "max_sigma_centre_m");
+    positive(max_edge_shift_rotation_deg, "max_edge_shift_rotation_deg");
+    positive(max_edge_shift_centre_m, "max_edge_shift_centre_m");
+    if (!(sigma_floor_rotation_deg >= 0) || !std::isfinite(sigma_floor_rotation_deg)) {
+      throw InvalidArgument("QualityOptions::sigma_floor_rotation_deg must be finite and >= 0");
+    }
+    if (!(sigma_floor_centre_m >= 0) || !std::isfinite(sigma_floor_centre_m)) throw InvalidArgument("QualityOptions::sigma_floor_centre_m must be finite and >= 0");
+    if (shift_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::shift_tau_schedule_px must not be empty");
+    if (scene_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::scene_tau_schedule_px must not be empty");
+    for (const double tau : shift_tau_schedule_px) positive(tau, "shift_tau_schedule_px[]");
+    for (const double tau : scene_tau_schedule_px) positive(tau, "scene_tau_schedule_px[]");
+  }
+};
+
+struct QualityReport {
+  Verdict verdict = Verdict::not_enough_evidence;
+  std::string reason;
+  /// Per-axis 1-sigma of the result (axes of PoseOffset): the root-mean-square offset of the
+  /// per-scene estimates from the result over sqrt(scenes), per kind of estimate, the larger
+  /// of the two kinds, with the floor in quadrature. NaN without evidence.
+  Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d sigma_centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// The independent estimates: per scene, its PnP pose and its own edge alignment (NaN
+  /// where the scene has none).
+  std::vector<PoseOffset> scene_pnp, scene_edges;
+  int independent_estimates = 0;  ///< scenes with a PnP pose
+  PoseOffset edge_shift;          ///< the joint edge alignment restarted from the result
+  PoseOffset coarse_offset;       ///< the coarse stage's pose
+};
+
+namespace detail {
+
+/// Root-mean-square of the finite offsets per axis, over sqrt(count): the standard error of a
+/// mean of that many estimates scattered like them about the result.
+inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vector<PoseOffset>& offsets, int& count) {
+  Eigen::Vector3d rotation = Eigen::Vector3d::Zero(), centre = Eigen::Vector3d::Zero();
+  count = 0;
+  for (const PoseOffset& o : offsets) {
+    if (!o.finite()) continue;
+    rotation += o.rotation_deg.cwiseAbs2();
+    centre += o.centre_m.cwiseAbs2();
+    ++count;
+  }
+  if (count == 0) return {Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
+  const double n = static_cast<double>(count);
+  return {(rotation / n).cwiseSqrt() / std::sqrt(n), (centre / n).cwiseSqrt() / std::sqrt(n)};
+}
+
+}  // namespace detail
+
+/// Judges T (the joint result) against the independent estimates: `scene_pnp[t]` is scene
+/// t's own PnP pose (first = false: it has none), `frames` the scenes' edge frames (may be
+/// empty: no edge signals). Never throws for data it cannot judge: the
+/// verdict is `not_enough_evidence` with the reason.
+template <class Scalar, class Camera>
+QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>& T_coarse, const std::vector<std::pair<bool, Isometry3<Scalar>>>& scene_pnp,
+                             std::vector<EdgeFrame<Scalar>> frames, const Camera& camera, const EdgeAlignmentOptions& edge_options,
+                             const QualityOptions& options, int num_threads) {
+  QualityReport report;
+  report.coarse_offset = pose_offset(T_coarse, T);
+  for (const auto& [ok, pose] : scene_pnp) report.scene_pnp.push_back(ok ? pose_offset(pose, T) : PoseOffset{});
+
+  EdgeAlignmentOptions wide = edge_options, local = edge_options;
+  wide.global_search = local.global_search = false;
+  wide.tau_schedule_px = options.shift_tau_schedule_px;
+  local.tau_schedule_px = options.scene_tau_schedule_px;
+  const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
+  if (!frames.empty()) {
+    report.edge_shift = pose_offset(refine_edge_alignment(frames, camera, T, anchor, wide), T);
+    // One frame per alignment: moved, not copied (a frame holds its distance fields).
+    std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
+    for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
+    report.scene_edges.resize(frames.size());
+    detail::parallel_for(frames.size(), num_threads, [&](std::size_t t) {
+      if (singles[t].front().size() >= 6) report.scene_edges[t] = pose_offset(refine_edge_alignment(singles[t], camera, T, anchor, local), T);
+    });
+  }
+
+  int pnp_count = 0, edge_count = 0;
+  const auto [pnp_rotation, pnp_centre] = detail::standard_error(report.scene_pnp, pnp_count);
+  const auto [edge_rotation, edge_centre] = detail::standard_error(report.scene_edges, edge_count);
+  report.independent_estimates = pnp_count;
+  if (pnp_count < options.min_independent_estimates) {
+    report.reason = std::to_string(pnp_count) + " scene(s) gave their own PnP pose; a verdict needs " + std::to_string(options.min_independent_estimates) +
+                    " independent estimates to compare (add scenes)";
+    return report;
+  }
+  const auto combine = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double floor) {
+    const Eigen::Vector3d larger = b.allFinite() ? a.cwiseMax(b) : a;
+    return (larger.cwiseAbs2() + Eigen::Vector3d::Constant(floor * floor)).cwiseSqrt().eval();
+  };
+  report.sigma_rotation_deg = combine(pnp_rotation, edge_rotation, options.sigma_floor_rotation_deg);
+  report.sigma_centre_m = combine(pnp_centre, edge_centre, options.sigma_floor_centre_m);
+
+  std::string failed;
+  const auto check = [&](double value, double limit, const std::string& what) {
+    if (!(value <= limit)) failed += (failed.empty() ? "" : "; ") + what + " " + std::to_string(value) + " > " + std::to_string(limit);
+  };
+  check(report.sigma_rotation_deg.maxCoeff(), options.max_sigma_rotation_deg, "rotation 1-sigma (deg)");
+  check(report.sigma_centre_m.maxCoeff(), options.max_sigma_centre_m, "camera-centre 1-sigma (m)");
+  if (report.edge_shift.finite()) {
+    check(report.edge_shift.rotation_deg.norm(), options.max_edge_shift_rotation_deg, "edge alignment from the result moved (deg)");
+    check(report.edge_shift.centre_m.norm(), options.max_edge_shift_centre_m, "edge alignment from the result moved (m)");
+  }
+  report.verdict = failed.empty() ? Verdict::reliable : Verdict::unreliable;
+  report.reason = failed;
+  return report;
+}
+
+}  // namespace lcec

@@ -1,0 +1,219 @@
+#include "lcec/pipeline/quality.hpp"
+#include "lcec/pipeline/monitor.hpp"
+
+#include <doctest/doctest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/error.hpp"
+#include "lcec/core/random.hpp"
+#include "lcec/core/metrics.hpp"
+#include "lcec/core/se3.hpp"
+#include "lcec/sim/street.hpp"
+#include "test_helpers.hpp"
+
+namespace {
+
+using lcec::test::contains;
+using lcec::test::message_of;
+using Frames = std::vector<lcec::EdgeFrame<double>>;
+using Vec3 = Eigen::Vector3d;
+using ScenePoses = std::vector<std::pair<bool, lcec::Isometry3d>>;
+
+constexpr double kDeg = EIGEN_PI / 180.0;
+
+/// Scenes of the synthetic 64-beam street (one camera ray per pixel, as in test_calibrator).
+lcec::sim::StreetSequence make_street(int scenes) {
+  lcec::sim::StreetOptions options;
+  options.scenes = scenes;
+  options.supersample = 1;
+  return lcec::sim::make_street_sequence(options);
+}
+
+/// Three scenes for the quality report.
+const lcec::sim::StreetSequence& street() {
+  static const lcec::sim::StreetSequence sequence = make_street(3);
+  return sequence;
+}
+
+/// Six (another street: its length follows the scene count) for the monitor.
+const lcec::sim::StreetSequence& longer_street() {
+  static const lcec::sim::StreetSequence sequence = make_street(6);
+  return sequence;
+}
+
+Frames frames_for(const lcec::PinholeCamerad& camera) {
+  const lcec::sim::StreetSequence& sequence = street();
+  Frames frames;
+  for (const lcec::sim::SimScene& scene : sequence.scenes) {
+    frames.push_back(lcec::prepare_edge_frame(scene.cloud, scene.image, camera, lcec::levelled_edge_view(sequence.T_camera_lidar, 22.5)));
+  }
+  return frames;
+}
+
+/// Per-scene estimates scattered about `centre` by about `rotation_deg` / `centre_m` per axis.
+ScenePoses scattered(const lcec::Isometry3d& centre, std::size_t count, double rotation_deg, double centre_m, std::uint64_t seed) {
+  lcec::Random random(seed);
+  ScenePoses poses;
+  for (std::size_t k = 0; k < count; ++k) {
+    Eigen::Matrix<double, 6, 1> xi;
+    for (int i = 0; i < 3; ++i) xi(i) = random.normal() * rotation_deg * kDeg;
+    for (int i = 3; i < 6; ++i) xi(i) = random.normal() * centre_m;
+    // Left perturbation of the rotation, then the camera centre moved by xi.tail.
+    const Eigen::Matrix3d R = lcec::so3_exp<double>(xi.head<3>()) * centre.linear();
+    const Vec3 C = -centre.linear().transpose() * centre.translation() + xi.tail<3>();
+    lcec::Isometry3d T = lcec::Isometry3d::Identity();
+    T.linear() = R;
+    T.translation() = -R * C;
+    poses.emplace_back(true, T);
+  }
+  return poses;
+}
+
+}  // namespace
+
+TEST_CASE("pose_offset: the rotation vector of R_e R_r^T in degrees and the camera-centre difference") {
+  const lcec::Isometry3d reference = lcec::sim::default_T_camera_lidar();
+  const Vec3 omega(0.01, -0.02, 0.005);  // radians
+  const Vec3 dC(0.1, -0.05, 0.02);
+  lcec::Isometry3d estimate = lcec::Isometry3d::Identity();
+  estimate.linear() = lcec::so3_exp<double>(omega) * reference.linear();
+  estimate.translation() = -estimate.linear() * (-reference.linear().transpose() * reference.translation() + dC);
+  const lcec::PoseOffset offset = lcec::pose_offset(estimate, reference);
+  CHECK((offset.rotation_deg - omega / kDeg).norm() < 1e-9);
+  CHECK((offset.centre_m - dC).norm() < 1e-12);
+  CHECK(lcec::pose_offset(reference, reference).rotation_deg.norm() < 1e-12);
+  CHECK_FALSE(lcec::PoseOffset{}.finite());
+}
+
+TEST_CASE("assess_quality: at the truth with agreeing scenes the verdict is reliable and the sigma is their standard error") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  const lcec::EdgeAlignmentOptions edges;
+  const lcec::QualityOptions options;
+  const ScenePoses poses = scattered(truth, 3, 0.05, 0.01, 7);
+  const lcec::QualityReport report = lcec::assess_quality(truth, truth, poses, frames_for(sequence.camera), sequence.camera, edges, options, 1);
+  INFO(report.reason);
+  CHECK(report.verdict == lcec::Verdict::reliable);
+  CHECK(report.independent_estimates == 3);
+  REQUIRE(report.scene_edges.size() == 3);
+  for (const lcec::PoseOffset& o : report.scene_edges) CHECK(o.finite());
+  // On clean synthetic data every check passes with room to spare.
+  CHECK(report.edge_shift.rotation_deg.norm() < 0.2);
+  CHECK(report.edge_shift.centre_m.norm() < 0.05);
+  // Each sigma is at least the floor and the PnP estimates' RMS offset over sqrt(3), recomputed here.
+  for (int axis = 0; axis < 3; ++axis) {
+    double sum = 0;
+    for (const auto& [ok, pose] : poses) sum += std::pow(lcec::pose_offset(pose, truth).rotation_deg(axis), 2);
+    const double pnp = std::sqrt(sum / 3.0) / std::sqrt(3.0);
+    CHECK(report.sigma_rotation_deg(axis) >= std::hypot(pnp, options.sigma_floor_rotation_deg) - 1e-12);
+    CHECK(report.sigma_rotation_deg(axis) >= options.sigma_floor_rotation_deg);
+    CHECK(report.sigma_centre_m(axis) >= options.sigma_floor_centre_m);
+  }
+}
+
+TEST_CASE("assess_quality: scattered scene estimates or a result the edges move away from are unreliable") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  const lcec::EdgeAlignmentOptions edges;
+  const lcec::QualityOptions options;
+  SUBCASE("scene estimates 1 deg apart") {
+    const lcec::QualityReport report =
+        lcec::assess_quality(truth, truth, scattered(truth, 3, 1.0, 0.01, 3), frames_for(sequence.camera), sequence.camera, edges, options, 1);
+    CHECK(report.verdict == lcec::Verdict::unreliable);
+    CHECK(contains(report.reason, "rotation 1-sigma"));
+  }
+  SUBCASE("a result 1.5 deg from the edges' minimum, with scene estimates that agree with it") {
+    const lcec::Isometry3d wrong = lcec::se3_exp<double>((Eigen::Matrix<double, 6, 1>() << 0, 1.5 * kDeg, 0, 0, 0, 0).finished()) * truth;
+    const lcec::QualityReport report =
+        lcec::assess_quality(wrong, wrong, scattered(wrong, 3, 0.02, 0.005, 4), frames_for(sequence.camera), sequence.camera, edges, options, 1);
+    INFO(report.reason);
+    CHECK(report.verdict == lcec::Verdict::unreliable);
+    CHECK(contains(report.reason, "edge alignment from the result moved"));
+    CHECK(report.edge_shift.rotation_deg.norm() > 1.0);
+  }
+}
+
+TEST_CASE("assess_quality: without two independent estimates it says not enough evidence, and never throws") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  ScenePoses poses = scattered(truth, 3, 0.05, 0.01, 1);
+  poses[1].first = poses[2].first = false;
+  const lcec::QualityReport one = lcec::assess_quality(truth, truth, poses, Frames{}, sequence.camera, lcec::EdgeAlignmentOptions{}, lcec::QualityOptions{}, 1);
+  CHECK(one.verdict == lcec::Verdict::not_enough_evidence);
+  CHECK(contains(one.reason, "1 scene(s) gave their own PnP pose"));
+  CHECK_FALSE(one.sigma_rotation_deg.allFinite());
+  CHECK_FALSE(one.scene_pnp[1].finite());
+  const lcec::QualityReport none = lcec::assess_quality(truth, truth, ScenePoses{}, Frames{}, sequence.camera, lcec::EdgeAlignmentOptions{}, lcec::QualityOptions{}, 1);
+  CHECK(none.verdict == lcec::Verdict::not_enough_evidence);
+}
+
+TEST_CASE("QualityOptions::validate names the field") {
+  lcec::QualityOptions options;
+  options.max_sigma_rotation_deg = 0;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::max_sigma_rotation_deg"));
+  options = {};
+  options.sigma_floor_centre_m = std::nan("");
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::sigma_floor_centre_m"));
+  options = {};
+  options.min_independent_estimates = 1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::min_independent_estimates"));
+  options = {};
+  options.scene_tau_schedule_px = {};
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::scene_tau_schedule_px"));
+  CHECK_NOTHROW(lcec::QualityOptions{}.validate());
+}
+
+TEST_CASE("MiscalibrationMonitor: calibrated at the truth, drifted 1 deg / 10 cm off, and nothing to say before min_frames") {
+  const lcec::sim::StreetSequence& sequence = longer_street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  lcec::MiscalibrationMonitor<double> monitor(sequence.camera, truth);
+  CHECK(monitor.decision().decision == lcec::MonitorDecision::not_enough_evidence);
+  CHECK(contains(monitor.decision().reason, "0 usable frame(s)"));
+  for (std::size_t t = 0; t < sequence.scenes.size(); ++t) {
+    const lcec::MonitorReport report = monitor.push(sequence.scenes[t].cloud, sequence.scenes[t].image);
+    INFO("frame " << t << ": " << report.reason << " " << report.note);
+    CHECK(report.used);
+    CHECK(report.decision == (static_cast<int>(t) + 1 < monitor.options().min_frames ? lcec::MonitorDecision::not_enough_evidence
+                                                                                      : lcec::MonitorDecision::calibrated));
+  }
+  // The same frames against an extrinsic 1 deg / 10 cm off: drifted, and the window's mean
+  // offset corrects at least a quarter of the rotation's drift along it (measured: 0.31 of
+  // 1 deg; each frame's alignment from 1 deg off sees only part of the way back).
+  lcec::Random random(11);
+  const lcec::Isometry3d wrong = lcec::perturbed_pose(truth, 1.0, 0.1, random);
+  monitor.set_extrinsic(wrong);
+  CHECK(monitor.decision().frames_in_window == 0);
+  lcec::MonitorReport last;
+  for (const lcec::sim::SimScene& scene : sequence.scenes) last = monitor.push(scene.cloud, scene.image);
+  INFO(last.reason);
+  CHECK(last.decision == lcec::MonitorDecision::drifted);
+  const lcec::PoseOffset back = lcec::pose_offset(truth, wrong);
+  CHECK(last.window_mean.rotation_deg.dot(back.rotation_deg) > 0.25 * back.rotation_deg.squaredNorm());
+}
+
+TEST_CASE("MiscalibrationMonitor: bad input names the input") {
+  const lcec::sim::StreetSequence& sequence = longer_street();
+  lcec::Isometry3d nan = sequence.T_camera_lidar;
+  nan(0, 3) = std::nan("");
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::MiscalibrationMonitor<double>(sequence.camera, nan); }), "T_camera_lidar must be finite"));
+  lcec::MiscalibrationMonitor<double> monitor(sequence.camera, sequence.T_camera_lidar);
+  const std::vector<lcec::PointXYZI> empty;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { monitor.push(empty, sequence.scenes[0].image); }), "the cloud is empty"));
+  std::vector<lcec::PointXYZI> bad = sequence.scenes[0].cloud;
+  bad[5].x = std::nanf("");
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { monitor.push(bad, sequence.scenes[0].image); }), "cloud point 5"));
+  const lcec::Image<lcec::Rgb8> small(100, 50);
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { monitor.push(sequence.scenes[0].cloud, small); }), "the image is 100x50"));
+  lcec::MonitorOptions options;
+  options.min_frames = 1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "MonitorOptions::min_frames"));
+  // A frame without edges is skipped with a note, not an error.
+  const lcec::MonitorReport report = monitor.push(std::vector<lcec::PointXYZI>{{10.0f, 0.0f, 0.0f, 0.5f}}, sequence.scenes[0].image);
+  CHECK_FALSE(report.used);
+  CHECK(contains(report.note, "fewer than MonitorOptions::min_edge_points"));
+}
