@@ -6,6 +6,7 @@
 #include <lcec/core/random.hpp>
 #include <lcec/io.hpp>
 #include <lcec/pipeline/calibrator.hpp>
+#include <lcec/pipeline/monitor.hpp>
 #include <lcec/sim/street.hpp>
 
 #include <Eigen/Geometry>
@@ -95,6 +96,13 @@ Stages:
                               0 = full resolution); the intrinsics are scaled exactly
   --threads N                 worker threads, 0 = all cores (default 0); same result at any N
 
+Checking an extrinsic instead of calibrating:
+  --check                     runs the miscalibration monitor over the frames with the
+                              extrinsic of --initial (or the truth moved by --initial-error,
+                              or the source's ground truth / --extrinsics): per frame its
+                              offset and the decision (calibrated / drifted /
+                              not_enough_evidence); exit code 0 calibrated, 3 otherwise
+
 Deliberately broken input (to test the quality verdict, which should not say success):
   --pair-shift K              scan k is paired with image k + K (mod the frame count)
   --focal-scale F             the camera's fx and fy are multiplied by F (0.5 to 2)
@@ -139,7 +147,7 @@ struct Args {
   int pair_shift = 0;
   double focal_scale = 1.0;
   std::string output = "lcec_calibrate_out";
-  bool quiet = false, help = false;
+  bool quiet = false, help = false, check = false;
 };
 
 double parse_double(const std::string& flag, const std::string& text) {
@@ -225,7 +233,7 @@ lcec::Isometry3d parse_initial(const std::string& text) {
 Args parse_args(int argc, char** argv) {
   Args args;
   std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
-  const std::vector<std::string> switches = {"--quiet", "--help"};
+  const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
                                            "--extrinsics", "--nuscenes", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
                                            "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
@@ -356,6 +364,7 @@ Args parse_args(int argc, char** argv) {
   if (has("--output")) args.output = given["--output"];
   if (args.output.empty()) throw UsageError("--output: the folder name is empty");
   args.quiet = has("--quiet");
+  args.check = has("--check");
   return args;
 }
 
@@ -693,6 +702,36 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
   }
 }
 
+/// --check: the miscalibration monitor over the source's frames against `T`.
+int check(const Source& source, const lcec::Isometry3d& T, const Args& args) {
+  lcec::MonitorOptions options;
+  options.lidar_origin = source.lidar_origin;
+  options.edges.num_threads = args.options.num_threads;
+  lcec::MiscalibrationMonitor<double> monitor(source.camera, T, options);
+  if (source.truth) {
+    const lcec::CalibrationError<double> e = lcec::calibration_error(T, *source.truth);
+    std::cout << "checking an extrinsic " << e.rotation_deg << " deg / " << e.translation_m << " m from the ground truth\n";
+  }
+  lcec::MonitorReport report = monitor.decision();
+  double seconds = 0;
+  for (std::size_t k = 0; k < source.names.size(); ++k) {
+    const Frame frame = source.read(k);
+    const auto t0 = std::chrono::steady_clock::now();
+    report = monitor.push(frame.cloud, frame.image);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << std::setprecision(3) << "frame " << k << " (" << frame.name << "): ";
+    if (report.used) {
+      std::cout << "offset " << report.offset.rotation_deg.norm() << " deg / " << report.offset.centre_m.norm() << " m";
+    } else {
+      std::cout << "skipped (" << report.note << ")";
+    }
+    std::cout << "; " << lcec::to_string(report.decision) << " (" << report.reason << ")\n";
+  }
+  std::cout << "check: " << lcec::to_string(report.decision) << " after " << source.names.size() << " frames (" << report.reason << "); "
+            << std::fixed << std::setprecision(1) << 1e3 * seconds / static_cast<double>(std::max<std::size_t>(1, source.names.size())) << " ms per frame\n";
+  return report.decision == lcec::MonitorDecision::calibrated ? 0 : 3;
+}
+
 int run(Args& args) {
   // Checked before the source is read, which may take a while.
   refuse_output_file(args.output);
@@ -705,6 +744,10 @@ int run(Args& args) {
   if (args.initial_error) {
     lcec::Random random(args.seed);
     guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
+  }
+  if (args.check) {
+    if (!guess && !source.truth) throw UsageError("--check needs an extrinsic: --initial, or a source with ground truth (--extrinsics)");
+    return check(source, guess ? *guess : *source.truth, args);
   }
   // args.options is filled in place: a copy of the disengaged optional prior trips GCC 12's
   // -Wmaybe-uninitialized.

@@ -84,6 +84,10 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   lcec_add_cli_test(cli_missing_value 2 "--threads needs a value" --threads)
   lcec_add_cli_test(cli_output_is_file 2 "--output: .*is an existing file" --output ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
   lcec_add_cli_test(cli_help 0 "usage: lcec-calibrate" --help)
+  # The monitor at the synthetic truth, and 1 deg / 10 cm off it (4 scenes: ~10 s each).
+  lcec_add_cli_test(cli_check_calibrated 0 "check: calibrated after 4 frames" --check --scenes 4 --quiet --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/check)
+  lcec_add_cli_test(cli_check_drifted 3 "check: drifted after 4 frames" --check --scenes 4 --initial-error "1 0.1" --seed 3 --quiet
+                    --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/check)
   lcec_add_cli_test(cli_bad_prior 2 "--prior: expected two numbers > 0" --prior "0 1")
   lcec_add_cli_test(cli_prior_one_number 2 "--prior: expected two numbers > 0" --prior "5")
   lcec_add_cli_test(cli_bad_rig 2 "--rig: must be kitti, vehicle or side" --rig boat)
