@@ -134,7 +134,7 @@ TEST_CASE("assess_quality: scattered scene estimates or a result the edges move 
     INFO(report.reason);
     CHECK(report.verdict == lcec::Verdict::unreliable);
     CHECK(contains(report.reason, "edge alignment from the result moved"));
-    CHECK(report.edge_shift.rotation_deg.norm() > 1.0);
+    CHECK(report.edge_shift.rotation_deg.norm() > 0.3);
   }
 }
 
@@ -163,8 +163,8 @@ TEST_CASE("QualityOptions::validate names the field") {
   options.min_independent_estimates = 1;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::min_independent_estimates"));
   options = {};
-  options.scene_tau_schedule_px = {};
-  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::scene_tau_schedule_px"));
+  options.edge_tau_schedule_px = {};
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::edge_tau_schedule_px"));
   CHECK_NOTHROW(lcec::QualityOptions{}.validate());
 }
 

@@ -73,12 +73,11 @@ struct QualityOptions {
   /// spread cannot show.
   double sigma_floor_rotation_deg = 0.05;
   double sigma_floor_centre_m = 0.01;
-  /// The joint edge alignment restarted from the result: the coarse stage's schedule, whose
-  /// 20 px sees a result ~1.5 deg off (with 5 px it moved a 1.5 deg error by 0.46 deg).
-  std::vector<double> shift_tau_schedule_px{20.0, 10.0, 5.0, 3.0};
-  /// The per-scene edge alignments: fine taus only, so that a scene's weaker
-  /// objective is probed near the result rather than left to wander.
-  std::vector<double> scene_tau_schedule_px{5.0, 3.0};
+  /// The edge alignments from the result (the joint one and one per scene): fine taus only,
+  /// a local check. With the coarse stage's 20-10-5-3 the joint one moved right results on
+  /// KITTI raw frames 0:5 by 0.38-0.43 deg (another local minimum); with 5-3 by <= 0.06 deg,
+  /// and a result 1.5 deg off on the synthetic street still by 0.46 deg.
+  std::vector<double> edge_tau_schedule_px{5.0, 3.0};
 
   void validate() const {
     if (min_independent_estimates < 2) {
@@ -95,10 +94,8 @@ struct QualityOptions {
       throw InvalidArgument("QualityOptions::sigma_floor_rotation_deg must be finite and >= 0");
     }
     if (!(sigma_floor_centre_m >= 0) || !std::isfinite(sigma_floor_centre_m)) throw InvalidArgument("QualityOptions::sigma_floor_centre_m must be finite and >= 0");
-    if (shift_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::shift_tau_schedule_px must not be empty");
-    if (scene_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::scene_tau_schedule_px must not be empty");
-    for (const double tau : shift_tau_schedule_px) positive(tau, "shift_tau_schedule_px[]");
-    for (const double tau : scene_tau_schedule_px) positive(tau, "scene_tau_schedule_px[]");
+    if (edge_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::edge_tau_schedule_px must not be empty");
+    for (const double tau : edge_tau_schedule_px) positive(tau, "edge_tau_schedule_px[]");
   }
 };
 
@@ -150,13 +147,12 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   report.coarse_offset = pose_offset(T_coarse, T);
   for (const auto& [ok, pose] : scene_pnp) report.scene_pnp.push_back(ok ? pose_offset(pose, T) : PoseOffset{});
 
-  EdgeAlignmentOptions wide = edge_options, local = edge_options;
-  wide.global_search = local.global_search = false;
-  wide.tau_schedule_px = options.shift_tau_schedule_px;
-  local.tau_schedule_px = options.scene_tau_schedule_px;
+  EdgeAlignmentOptions local = edge_options;
+  local.global_search = false;
+  local.tau_schedule_px = options.edge_tau_schedule_px;
   const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
   if (!frames.empty()) {
-    report.edge_shift = pose_offset(refine_edge_alignment(frames, camera, T, anchor, wide), T);
+    report.edge_shift = pose_offset(refine_edge_alignment(frames, camera, T, anchor, local), T);
     // One frame per alignment: moved, not copied (a frame holds its distance fields).
     std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
     for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
