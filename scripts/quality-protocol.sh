@@ -31,17 +31,18 @@ summarise() {
   awk '
     $1 != "run" { next }
     {
-      status = $4; er = $6 + 0; et = $8 + 0
-      if ($6 == "-") next
+      # run SET START STATUS VERDICT e_r E e_t E err (6) sigma (6)
+      status = $4; er = $7 + 0; et = $9 + 0
+      if ($7 == "-") next
       right = (er <= 0.5 && et <= 0.1); wrong = (er > 1 || et > 0.2)
       label = right ? "right" : (wrong ? "wrong" : "between")
       said = (status == "success") ? "success" : "not"
       count[label " " said]++
       if (said == "success" && label == "wrong") bad = bad "\n  " $0
-      # fields 10..15: error per axis, 17..22: sigma per axis
-      if ($17 ~ /^[0-9]/) {
+      # fields 11..16: error per axis, 18..23: sigma per axis
+      if ($18 ~ /^[0-9]/) {
         for (k = 0; k < 6; k++) {
-          e = $(10 + k) + 0; s = $(17 + k) + 0; if (e < 0) e = -e
+          e = $(11 + k) + 0; s = $(18 + k) + 0; if (e < 0) e = -e
           axes++; if (e <= 3 * s) within++
           if (said == "success") { saxes++; if (e <= 3 * s) swithin++ }
         }
