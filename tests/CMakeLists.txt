@@ -8,8 +8,8 @@ target_link_libraries(lcec_doctest_main PUBLIC doctest::doctest)
 
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
-# lcec_add_test(name target): tests/<name>.cpp as an executable on `target` (lcec::lcec or
-# lcec::io), registered with ctest under `name`.
+# lcec_add_test(name target [ARGS...]): tests/<name>.cpp as an executable on `target`
+# (lcec::lcec or lcec::io), registered with ctest under `name` (run with ARGS).
 function(lcec_add_test name target)
   add_executable(${name} ${name}.cpp $<TARGET_OBJECTS:lcec_doctest_main>)
   target_link_libraries(${name} PRIVATE ${target} doctest::doctest)
@@ -17,7 +17,7 @@ function(lcec_add_test name target)
   target_compile_definitions(${name} PRIVATE LCEC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
                                              LCEC_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   lcec_target_warnings(${name})
-  add_test(NAME ${name} COMMAND ${name})
+  add_test(NAME ${name} COMMAND ${name} ${ARGN})
 endfunction()
 
 foreach(name test_se3 test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp)
@@ -47,8 +47,10 @@ lcec_add_test(test_sim lcec::lcec)
 # One translation unit instantiates the Calibrator for the whole suite (each costs minutes to
 # compile): the KITTI case joins it when lcec::io is there.
 if(LCEC_WITH_IO)
-  lcec_add_test(test_calibrator lcec::io)
+  # Its KITTI case is a ctest entry of its own, so that ctest -j runs the two in parallel.
+  lcec_add_test(test_calibrator lcec::io --test-case-exclude=*KITTI*)
   target_compile_definitions(test_calibrator PRIVATE LCEC_TEST_HAVE_IO=1)
+  add_test(NAME test_calibrator_kitti COMMAND test_calibrator --test-case=*KITTI*)
 else()
   lcec_add_test(test_calibrator lcec::lcec)
 endif()
