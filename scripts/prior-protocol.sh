@@ -30,22 +30,8 @@ fi
 sets=("$@")
 [ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle sim-side)
 
-args_of() {
-  case $1 in
-    raw-tune) echo "--kitti-raw $data/kitti_raw_2011_09_26 --frames 0:5" ;;
-    raw-report) echo "--kitti-raw $data/kitti_raw_2011_09_26 --frames 5:10" ;;
-    360-tune) echo "--kitti360 $data/kitti360_2013_05_28 --frames 0:5" ;;
-    360-report) echo "--kitti360 $data/kitti360_2013_05_28 --frames 5:10" ;;
-    object) echo "--kitti-object $data/kitti_object/training --ids 000001" ;;
-    pjlab-auto) echo "--pcd $data/pjlab_opencalib/scene_auto/calib.pcd --image $data/pjlab_opencalib/scene_auto/calib.png --intrinsics $data/pjlab_opencalib/scene_auto/center_camera-intrinsic.json --extrinsics $data/pjlab_opencalib/scene_auto/top_center_lidar-to-center_camera-extrinsic.json" ;;
-    pjlab-manual) echo "--pcd $data/pjlab_opencalib/scene_manual/0.pcd --image $data/pjlab_opencalib/scene_manual/0.png --intrinsics $data/pjlab_opencalib/scene_manual/center_camera-intrinsic.json --extrinsics $data/pjlab_opencalib/scene_manual/top_center_lidar-to-center_camera-extrinsic.json" ;;
-    nuscenes) echo "--nuscenes $data/nuscenes_mini_sample --camera CAM_FRONT" ;;
-    sim) echo "--scenes 10" ;;
-    sim-vehicle) echo "--scenes 10 --rig vehicle" ;;
-    sim-side) echo "--scenes 10 --rig side" ;;
-    *) echo "prior-protocol: unknown set '$1'" >&2; return 1 ;;
-  esac
-}
+# shellcheck source=scripts/protocol-sets.sh
+. scripts/protocol-sets.sh
 
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
