@@ -10,7 +10,12 @@
 ///   Vec3 unproject(const Vec2& uv) const;           // ray with z = 1 through pixel uv
 ///   bool in_image(const Vec2& uv) const;            // uv inside [-0.5, size - 0.5)
 ///
-/// `is_camera_model_v<C>` checks this at compile time.
+/// `is_camera_model_v<C>` checks this at compile time. Optional:
+///
+///   C with_focal_scale(Scalar s) const;             // focal lengths times s, the rest kept
+///
+/// lets the quality verdict test the intrinsics (pipeline/quality.hpp); without it that
+/// check is skipped.
 ///
 /// Pixel convention: pixel (u, v) = (0, 0) is the centre of the top-left pixel; the image
 /// covers [-0.5, width - 0.5) x [-0.5, height - 0.5). Camera frame: x right, y down, z forward.
@@ -138,6 +143,9 @@ class PinholeCamera {
   int height() const noexcept { return height_; }
   const Distortion& distortion() const noexcept { return distortion_; }
   bool has_distortion() const noexcept { return !distortion_.is_identity(); }
+
+  /// The same camera with fx and fy multiplied by s (principal point, size, distortion kept).
+  PinholeCamera with_focal_scale(Scalar s) const { return PinholeCamera(fx_ * s, fy_ * s, cx_, cy_, width_, height_, distortion_); }
 
   Mat3 K() const noexcept {
     Mat3 K = Mat3::Identity();
@@ -274,7 +282,17 @@ struct is_camera_model<
           std::is_same_v<bool, decltype(std::declval<const C&>().project(std::declval<const Eigen::Matrix<typename C::scalar, 3, 1>&>(),
                                                                            std::declval<Eigen::Matrix<typename C::scalar, 2, 1>&>(),
                                                                            std::declval<Eigen::Matrix<typename C::scalar, 2, 3>&>()))>> {};
+
+template <class C, class = void>
+struct has_focal_scale : std::false_type {};
+template <class C>
+struct has_focal_scale<C, std::void_t<decltype(std::declval<const C&>().with_focal_scale(typename C::scalar(1)))>>
+    : std::is_same<C, decltype(std::declval<const C&>().with_focal_scale(typename C::scalar(1)))> {};
 }  // namespace detail
+
+/// True when C provides the optional `C with_focal_scale(Scalar) const`.
+template <class C>
+inline constexpr bool has_focal_scale_v = detail::has_focal_scale<C>::value;
 
 /// True when C provides the camera-model members listed at the top of this header.
 template <class C>

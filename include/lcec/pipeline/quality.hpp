@@ -5,17 +5,22 @@
 // a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
 // cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
 // outliers nor the edge objective's bias); the joint edge alignment restarted from the
-// result says whether the dense and the sparse evidence agree.
+// result says whether the dense and the sparse evidence agree, and the same alignment with the
+// focal lengths scaled a little either way whether the intrinsics fit (a wrong focal length
+// biases every scene alike, which no spread shows).
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "lcec/alignment/edge_alignment.hpp"
+#include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/detail/parallel.hpp"
@@ -78,6 +83,15 @@ struct QualityOptions {
   /// KITTI raw frames 0:5 by 0.38-0.43 deg (another local minimum); with 5-3 by <= 0.06 deg,
   /// and a result 1.5 deg off on the synthetic street still by 0.46 deg.
   std::vector<double> edge_tau_schedule_px{5.0, 3.0};
+  /// The intrinsics check (cameras with `with_focal_scale`): the joint edge alignment is
+  /// refined from the result with the focal lengths scaled by 1 - probe and 1 + probe, and
+  /// the lower of their costs must exceed the cost with the camera's own by this fraction.
+  /// On the tuning sets' right runs (KITTI raw frames 0:5, the 64-beam street, its vehicle
+  /// rig) the rise was >= 3.9 %; with a focal length 5 % off it was <= -0.2 % (the result fits
+  /// a scaled camera better): a wrong focal length biases the pose consistently in every
+  /// scene, so the spread of the per-scene estimates cannot show it.
+  double focal_probe_scale = 0.02;
+  double min_focal_contrast = 0.01;
 
   void validate() const {
     if (min_independent_estimates < 2) {
@@ -96,6 +110,8 @@ struct QualityOptions {
     if (!(sigma_floor_centre_m >= 0) || !std::isfinite(sigma_floor_centre_m)) throw InvalidArgument("QualityOptions::sigma_floor_centre_m must be finite and >= 0");
     if (edge_tau_schedule_px.empty()) throw InvalidArgument("QualityOptions::edge_tau_schedule_px must not be empty");
     for (const double tau : edge_tau_schedule_px) positive(tau, "edge_tau_schedule_px[]");
+    if (!(focal_probe_scale > 0 && focal_probe_scale < 0.5)) throw InvalidArgument("QualityOptions::focal_probe_scale must be in (0, 0.5), got " + std::to_string(focal_probe_scale));
+    if (!std::isfinite(min_focal_contrast)) throw InvalidArgument("QualityOptions::min_focal_contrast must be finite");
   }
 };
 
@@ -112,6 +128,10 @@ struct QualityReport {
   std::vector<PoseOffset> scene_pnp, scene_edges;
   int independent_estimates = 0;  ///< scenes with a PnP pose
   PoseOffset edge_shift;          ///< the joint edge alignment restarted from the result
+  /// min(cost(1 - probe), cost(1 + probe)) / cost(1) - 1: how much worse the edges fit with
+  /// the focal lengths scaled by 1 - and 1 + focal_probe_scale (each refined from the result) than
+  /// with the camera's own; NaN when the camera model cannot be scaled or there are no frames.
+  double focal_contrast = std::numeric_limits<double>::quiet_NaN();
   PoseOffset coarse_offset;       ///< the coarse stage's pose
 };
 
@@ -152,7 +172,22 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   local.tau_schedule_px = options.edge_tau_schedule_px;
   const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
   if (!frames.empty()) {
-    report.edge_shift = pose_offset(refine_edge_alignment(frames, camera, T, anchor, local), T);
+    // The camera's own focal lengths, then scaled by 1 - probe and 1 + probe (when it can be).
+    const int variants = has_focal_scale_v<Camera> ? 3 : 1;
+    std::array<double, 3> cost{};
+    detail::parallel_for(static_cast<std::size_t>(variants), num_threads, [&](std::size_t k) {
+      const auto refine = [&](const Camera& c) {
+        const Isometry3<Scalar> refined = refine_edge_alignment(frames, c, T, anchor, local);
+        cost[k] = detail::edge_cost(frames, c, refined, 0, local.tau_schedule_px.back(), 2);
+        return refined;
+      };
+      if (k == 0) {
+        report.edge_shift = pose_offset(refine(camera), T);
+      } else if constexpr (has_focal_scale_v<Camera>) {
+        refine(camera.with_focal_scale(static_cast<Scalar>(k == 1 ? 1.0 - options.focal_probe_scale : 1.0 + options.focal_probe_scale)));
+      }
+    });
+    if (variants == 3 && cost[0] > 0) report.focal_contrast = std::min(cost[1], cost[2]) / cost[0] - 1.0;
     // One frame per alignment: moved, not copied (a frame holds its distance fields).
     std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
     for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
@@ -187,6 +222,12 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   if (report.edge_shift.finite()) {
     check(report.edge_shift.rotation_deg.norm(), options.max_edge_shift_rotation_deg, "edge alignment from the result moved (deg)");
     check(report.edge_shift.centre_m.norm(), options.max_edge_shift_centre_m, "edge alignment from the result moved (m)");
+  }
+  if (std::isfinite(report.focal_contrast) && !(report.focal_contrast >= options.min_focal_contrast)) {
+    std::ostringstream what;
+    what << "the edges fit focal lengths " << 100.0 * options.focal_probe_scale << " % off about as well (contrast " << report.focal_contrast << " < "
+         << options.min_focal_contrast << "): the intrinsics or the pose are wrong";
+    failed += (failed.empty() ? "" : "; ") + what.str();
   }
   report.verdict = failed.empty() ? Verdict::reliable : Verdict::unreliable;
   report.reason = failed;
