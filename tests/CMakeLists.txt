@@ -70,7 +70,7 @@ lcec_add_test(test_graph_segmenter lcec::lcec)
 lcec_add_test(test_concepts lcec::lcec)
 lcec_add_test(test_mask lcec::lcec)
 
-# lcec-calibrate's exit codes and messages on bad input (no calibration runs here).
+# lcec-calibrate's exit codes and messages on bad input, the monitor's two verdicts and a focal length 5 % off.
 if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   function(lcec_add_cli_test name code regex)
     string(REPLACE ";" "|" arguments "${ARGN}")
@@ -90,6 +90,10 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   lcec_add_cli_test(cli_check_calibrated 0 "check: calibrated after 4 frames" --check --scenes 4 --quiet --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/check)
   lcec_add_cli_test(cli_check_drifted 3 "check: drifted after 4 frames" --check --scenes 4 --initial-error "1 0.1" --seed 3 --quiet
                     --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/check)
+  # A focal length 5 % long: the pose it settles on looks consistent across the 10 scenes; the
+  # intrinsics check must say unreliable (exit 3).
+  lcec_add_cli_test(cli_wrong_focal_unreliable 3 "status: unreliable.*the intrinsics or the pose are wrong" --scenes 10 --focal-scale 1.05 --quiet
+                    --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/focal)
   lcec_add_cli_test(cli_bad_prior 2 "--prior: expected two numbers > 0" --prior "0 1")
   lcec_add_cli_test(cli_prior_one_number 2 "--prior: expected two numbers > 0" --prior "5")
   lcec_add_cli_test(cli_bad_rig 2 "--rig: must be kitti, vehicle or side" --rig boat)

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <utility>
 #include <vector>
@@ -138,6 +139,66 @@ TEST_CASE("assess_quality: scattered scene estimates or a result the edges move 
   }
 }
 
+/// The pinhole model without the optional with_focal_scale: the intrinsics check is skipped.
+struct UnscalablePinhole {
+  using scalar = double;
+  lcec::PinholeCamerad pinhole;
+  int width() const { return pinhole.width(); }
+  int height() const { return pinhole.height(); }
+  bool project(const Vec3& p, Eigen::Vector2d& uv) const { return pinhole.project(p, uv); }
+  bool project(const Vec3& p, Eigen::Vector2d& uv, Eigen::Matrix<double, 2, 3>& J) const { return pinhole.project(p, uv, J); }
+  Vec3 unproject(const Eigen::Vector2d& uv) const { return pinhole.unproject(uv); }
+  bool in_image(const Eigen::Vector2d& uv) const { return pinhole.in_image(uv); }
+};
+static_assert(lcec::is_camera_model_v<UnscalablePinhole> && !lcec::has_focal_scale_v<UnscalablePinhole>);
+static_assert(lcec::has_focal_scale_v<lcec::PinholeCamerad> && lcec::has_focal_scale_v<lcec::PinholeCameraf>);
+
+TEST_CASE("assess_quality: the intrinsics check flags a focal length 5 % off, which the scenes' spread cannot show") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  const lcec::EdgeAlignmentOptions edges;
+  const lcec::QualityOptions options;
+  // The cost the check compares: the edge alignment refined from T with the camera given.
+  const auto refined_cost = [&](const Frames& frames, const lcec::PinholeCamerad& camera, const lcec::Isometry3d& T) {
+    lcec::EdgeAlignmentOptions local = edges;
+    local.global_search = false;
+    local.tau_schedule_px = options.edge_tau_schedule_px;
+    const lcec::Isometry3d refined = lcec::refine_edge_alignment(frames, camera, T, lcec::detail::camera_centre(T), local);
+    return lcec::detail::edge_cost(frames, camera, refined, 0, options.edge_tau_schedule_px.back(), 2);
+  };
+  SUBCASE("the right camera at the truth: a clear minimum, recomputed here") {
+    const Frames frames = frames_for(sequence.camera);
+    const lcec::QualityReport report = lcec::assess_quality(truth, truth, scattered(truth, 3, 0.05, 0.01, 7), frames, sequence.camera, edges, options, 2);
+    INFO(report.reason);
+    CHECK(report.verdict == lcec::Verdict::reliable);
+    const double own = refined_cost(frames, sequence.camera, truth);
+    const double shorter = refined_cost(frames, sequence.camera.with_focal_scale(0.98), truth);
+    const double longer = refined_cost(frames, sequence.camera.with_focal_scale(1.02), truth);
+    CHECK(report.focal_contrast == doctest::Approx(std::min(shorter, longer) / own - 1.0).epsilon(1e-9));
+    CHECK(report.focal_contrast > 2 * options.min_focal_contrast);
+  }
+  SUBCASE("fx and fy 5 % long, at the pose the edges settle on with them, and scene estimates that agree") {
+    const lcec::PinholeCamerad wrong_camera = sequence.camera.with_focal_scale(1.05);
+    const Frames frames = frames_for(wrong_camera);
+    lcec::EdgeAlignmentOptions local = edges;
+    local.global_search = false;
+    const lcec::Isometry3d settled = lcec::refine_edge_alignment(frames, wrong_camera, truth, lcec::detail::camera_centre(truth), local);
+    const lcec::QualityReport report = lcec::assess_quality(settled, settled, scattered(settled, 3, 0.05, 0.01, 7), frames, wrong_camera, edges, options, 1);
+    INFO(report.reason);
+    CHECK(report.verdict == lcec::Verdict::unreliable);
+    CHECK(contains(report.reason, "the intrinsics or the pose are wrong"));
+    CHECK(report.focal_contrast < options.min_focal_contrast);
+  }
+  SUBCASE("a camera model that cannot be scaled: the check is skipped, the rest still judges") {
+    const UnscalablePinhole camera{sequence.camera};
+    const lcec::QualityReport report =
+        lcec::assess_quality(truth, truth, scattered(truth, 3, 0.05, 0.01, 7), frames_for(sequence.camera), camera, edges, options, 1);
+    INFO(report.reason);
+    CHECK(report.verdict == lcec::Verdict::reliable);
+    CHECK(std::isnan(report.focal_contrast));
+  }
+}
+
 TEST_CASE("assess_quality: without two independent estimates it says not enough evidence, and never throws") {
   const lcec::sim::StreetSequence& sequence = street();
   const lcec::Isometry3d& truth = sequence.T_camera_lidar;
@@ -165,6 +226,9 @@ TEST_CASE("QualityOptions::validate names the field") {
   options = {};
   options.edge_tau_schedule_px = {};
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::edge_tau_schedule_px"));
+  options = {};
+  options.focal_probe_scale = 0;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::focal_probe_scale"));
   CHECK_NOTHROW(lcec::QualityOptions{}.validate());
 }
 

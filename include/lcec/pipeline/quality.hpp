@@ -86,10 +86,12 @@ struct QualityOptions {
   /// The intrinsics check (cameras with `with_focal_scale`): the joint edge alignment is
   /// refined from the result with the focal lengths scaled by 1 - probe and 1 + probe, and
   /// the lower of their costs must exceed the cost with the camera's own by this fraction.
-  /// On the tuning sets' right runs (KITTI raw frames 0:5, the 64-beam street, its vehicle
-  /// rig) the rise was >= 3.9 %; with a focal length 5 % off it was <= -0.2 % (the result fits
-  /// a scaled camera better): a wrong focal length biases the pose consistently in every
-  /// scene, so the spread of the per-scene estimates cannot show it.
+  /// Read off scripts/quality-protocol.sh -n 3 (a focal length 5 % off biases the pose alike
+  /// in every scene, so the spread of the per-scene estimates cannot show it): on the right
+  /// runs of KITTI raw frames 0:5 and of the 64-beam streets (kitti, vehicle and side rigs) the
+  /// rise was >= 3.9 %; on their focal-1.05 runs <= 0.26 %. It held elsewhere: KITTI raw
+  /// frames 5:10 right >= 3.2 %, focal-1.05 -0.26 %; and it failed on 32 of the 34 wrong
+  /// multi-scene runs that reached a verdict (alone on 6).
   double focal_probe_scale = 0.02;
   double min_focal_contrast = 0.01;
 
