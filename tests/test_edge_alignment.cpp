@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -344,6 +345,32 @@ TEST_CASE("edge alignment rejects bad input") {
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::align_edges(truth_frames(), camera(), truth(), bad); }), "rotation_level"));
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::EdgeAlignmentTerm<double, lcec::PinholeCamerad>(truth_frames(), camera(), 0.0); }),
                  "tau_px"));
+}
+
+TEST_CASE("image_edge_pyramid with first_level 1 is the full pyramid without its first level") {
+  const lcec::Image<float> grey = lcec::to_grey(image());
+  lcec::EdgeAlignmentOptions full;
+  full.levels = 2;
+  lcec::EdgeAlignmentOptions halved = full;
+  halved.first_level = 1;
+  halved.levels = 1;
+  halved.rotation_level = halved.translation_level = 0;
+  const lcec::ImageEdgePyramid a = lcec::image_edge_pyramid(grey, full), b = lcec::image_edge_pyramid(grey, halved);
+  REQUIRE(b.fields.size() == 1);
+  REQUIRE(b.fields[0].size() == a.fields[1].size());
+  CHECK(b.width == a.width);
+  CHECK(b.height == a.height);
+  CHECK(b.edge_pixels[0] == a.edge_pixels[1]);
+  for (std::size_t bin = 0; bin < a.fields[1].size(); ++bin) {
+    const lcec::DistanceField &fa = a.fields[1][bin], &fb = b.fields[0][bin];
+    CHECK(fb.scale == 2.0);
+    REQUIRE(fb.distance.size() == fa.distance.size());
+    CHECK(std::equal(fa.distance.data(), fa.distance.data() + fa.distance.size(), fb.distance.data()));
+    // Distances in full-resolution pixels, and the same neutral values.
+    for (const double tau : {3.0, 10.0}) CHECK(b.neutral(0, static_cast<int>(bin), tau, 2) == a.neutral(1, static_cast<int>(bin), tau, 2));
+  }
+  halved.first_level = 5;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { halved.validate(); }), "EdgeAlignmentOptions::first_level"));
 }
 
 TEST_CASE("levelled_edge_view: the guess's heading about LiDAR z, no pitch or roll, at the LiDAR origin") {

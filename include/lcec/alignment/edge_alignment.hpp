@@ -83,6 +83,10 @@ inline LidarEdgeOptions alignment_lidar_edge_defaults() {
 struct EdgeAlignmentOptions {
   CannyOptions canny = detail::alignment_canny_defaults();
   int levels = 2;  ///< image pyramid levels: 1, 1/2 (a third, 1/4, only if a grid is scored there)
+  /// The image is halved this many times before the first level (0..4): level L is then at
+  /// 1 / 2^(first_level + L) of full resolution (distances still in full-resolution pixels).
+  /// The miscalibration monitor works at half resolution (1): a quarter of the image work.
+  int first_level = 0;
   LidarEdgeOptions lidar = detail::alignment_lidar_edge_defaults();
 
   // (1) rotation grid. Scored at half resolution with tau = 10 px: with DESIGN's 1/4 and
@@ -142,6 +146,7 @@ struct EdgeAlignmentOptions {
       if (!(v >= 0) || !std::isfinite(v)) throw InvalidArgument(std::string("EdgeAlignmentOptions::") + name + " must be finite and >= 0");
     };
     if (levels < 1 || levels > 6) throw InvalidArgument("EdgeAlignmentOptions::levels must be in [1, 6], got " + std::to_string(levels));
+    if (first_level < 0 || first_level > 4) throw InvalidArgument("EdgeAlignmentOptions::first_level must be in [0, 4], got " + std::to_string(first_level));
     non_negative(rotation_range_deg, "rotation_range_deg");
     positive(rotation_step_deg, "rotation_step_deg");
     positive(rotation_tau_px, "rotation_tau_px");
@@ -222,12 +227,13 @@ inline ImageEdgePyramid image_edge_pyramid(const Image<float>& grey, const EdgeA
   pyramid.height = grey.height();
   pyramid.bins = options.canny.orientation_bins;
   Image<float> level_image = grey;
+  for (int halving = 0; halving < options.first_level; ++halving) level_image = downsample2(level_image);
   for (int level = 0; level < options.levels; ++level) {
     if (level > 0) level_image = downsample2(level_image);
     const EdgeMap edges = canny(level_image, options.canny);
     pyramid.edge_pixels.push_back(edges.count);
     std::vector<Image<float>> dts = oriented_distance_transforms(edges);
-    const double scale = std::ldexp(1.0, level);
+    const double scale = std::ldexp(1.0, options.first_level + level);
     std::vector<DistanceField> fields;
     std::vector<ImageEdgePyramid::Distribution> distributions;
     for (Image<float>& dt : dts) {
