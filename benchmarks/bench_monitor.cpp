@@ -51,9 +51,10 @@ void run(const Drive& drive, int trials) {
   const lcec::MiscalibrationMonitor<double> at_truth(drive.camera, drive.truth, options);
   std::vector<lcec::EdgeFrame<double>> prepared;
   double prepare_s = 0;
+  lcec::Renderer<double> renderer;  // reused frame to frame, as push(cloud, image) does
   for (std::size_t f = 0; f < drive.clouds.size(); ++f) {
     const auto t0 = std::chrono::steady_clock::now();
-    prepared.push_back(lcec::prepare_edge_frame(drive.clouds[f], drive.images[f], drive.camera, at_truth.view(), options.edges));
+    prepared.push_back(lcec::prepare_edge_frame(drive.clouds[f], drive.images[f], drive.camera, at_truth.view(), options.edges, renderer));
     prepare_s += seconds_since(t0);
   }
   const std::size_t n = prepared.size();

@@ -347,6 +347,22 @@ TEST_CASE("edge alignment rejects bad input") {
                  "tau_px"));
 }
 
+TEST_CASE("prepare_edge_frame with a Renderer reused across frames gives each frame's own result") {
+  // Two different views one after the other through one Renderer, then the first again:
+  // nothing of the previous view may leak into the next.
+  const lcec::Isometry3d other = lcec::se3_exp<double>((Eigen::Matrix<double, 6, 1>() << 0.02, -0.03, 0.01, 0.2, 0, -0.1).finished()) * truth();
+  lcec::Renderer<double> renderer;
+  const lcec::Isometry3d first = truth();
+  for (const lcec::Isometry3d& view : std::vector<lcec::Isometry3d>{first, other, first}) {
+    const lcec::EdgeFrame<double> shared = lcec::prepare_edge_frame(cloud(), image(), camera(), view, scene_options(), renderer);
+    const lcec::EdgeFrame<double> fresh = lcec::prepare_edge_frame(cloud(), image(), camera(), view, scene_options());
+    REQUIRE(fresh.size() > 0);
+    CHECK(shared.lidar.points_lidar == fresh.lidar.points_lidar);
+    CHECK(shared.lidar.directions == fresh.lidar.directions);
+    CHECK(shared.bins == fresh.bins);
+  }
+}
+
 TEST_CASE("image_edge_pyramid with first_level 1 is the full pyramid without its first level") {
   const lcec::Image<float> grey = lcec::to_grey(image());
   lcec::EdgeAlignmentOptions full;

@@ -298,10 +298,12 @@ Isometry3<Scalar> levelled_edge_view(const Isometry3<Scalar>& T_camera_lidar, do
 /// LiDAR edges of `cloud` seen from T_view_lidar (the front-facing pose or an initial guess)
 /// and the edge pyramid of `image`. Throws InvalidArgument for an image that is not the
 /// camera's size, an empty or non-finite cloud, or bad options.
+/// `renderer` renders the LiDAR view; reused across calls it spares a stream of frames the
+/// allocation of a view per frame.
 template <class Cloud, class Camera>
 EdgeFrame<typename Camera::scalar> prepare_edge_frame(const Cloud& cloud, const Image<Rgb8>& image, const Camera& camera,
-                                                      const Isometry3<typename Camera::scalar>& T_view_lidar,
-                                                      const EdgeAlignmentOptions& options = {}) {
+                                                      const Isometry3<typename Camera::scalar>& T_view_lidar, const EdgeAlignmentOptions& options,
+                                                      Renderer<typename Camera::scalar>& renderer) {
   check_camera_model<Camera>();
   options.validate();
   if (image.width() != camera.width() || image.height() != camera.height()) {
@@ -309,12 +311,21 @@ EdgeFrame<typename Camera::scalar> prepare_edge_frame(const Cloud& cloud, const 
                           " but the camera is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
   }
   EdgeFrame<typename Camera::scalar> frame;
-  frame.lidar = lidar_edges(cloud, camera, T_view_lidar, options.lidar);
+  frame.lidar = lidar_edges(cloud, camera, T_view_lidar, options.lidar, renderer);
   for (const auto& direction : frame.lidar.directions) {
     frame.bins.push_back(orientation_bin(direction.template cast<double>(), options.canny.orientation_bins));
   }
   frame.image = image_edge_pyramid(to_grey(image), options);
   return frame;
+}
+
+/// prepare_edge_frame with a Renderer of its own.
+template <class Cloud, class Camera>
+EdgeFrame<typename Camera::scalar> prepare_edge_frame(const Cloud& cloud, const Image<Rgb8>& image, const Camera& camera,
+                                                      const Isometry3<typename Camera::scalar>& T_view_lidar,
+                                                      const EdgeAlignmentOptions& options = {}) {
+  Renderer<typename Camera::scalar> renderer;
+  return prepare_edge_frame(cloud, image, camera, T_view_lidar, options, renderer);
 }
 
 /// prepare_edge_frame for every scene, in parallel (`options.num_threads`), in input order.

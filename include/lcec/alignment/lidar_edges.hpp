@@ -159,13 +159,11 @@ inline void edge_pca(const std::vector<Eigen::Vector2d>& uv, std::size_t self, c
 
 }  // namespace detail
 
-/// Edge points of one scan seen from T_view_lidar (the front-facing rotation, or an initial
-/// guess) with `camera` enlarged by margin_px; see the file comment. `Camera` needs `scalar`,
-/// fx(), fy(), cx(), cy(), width(), height() (PinholeCamera). Throws InvalidArgument for bad
-/// options, an empty cloud, a non-finite point or transform (from render()).
+/// lidar_edges below, rendering with `renderer`: its buffers are reused across calls, so a
+/// stream of frames skips allocating and clearing a view per frame.
 template <class Cloud, class Camera>
 LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera& camera, const Isometry3<typename Camera::scalar>& T_view_lidar,
-                                                const LidarEdgeOptions& options = {}) {
+                                                const LidarEdgeOptions& options, Renderer<typename Camera::scalar>& renderer) {
   using Scalar = typename Camera::scalar;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
@@ -174,7 +172,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   const Scalar ms = static_cast<Scalar>(m);
   const PinholeCamera<Scalar> view_camera(camera.fx(), camera.fy(), camera.cx() + ms, camera.cy() + ms, camera.width() + 2 * m,
                                           camera.height() + 2 * m);
-  const VirtualView<Scalar> view = render(cloud, view_camera, T_view_lidar, options.render);
+  const VirtualView<Scalar>& view = renderer.render(cloud, view_camera, T_view_lidar, options.render);
   const std::vector<EdgePoint<Scalar>> found = lidar_edge_points(view, options.jumps);
   const std::size_t n = found.size();
 
@@ -287,6 +285,17 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     out.indices.push_back(found[k].index);
   }
   return out;
+}
+
+/// Edge points of one scan seen from T_view_lidar (the front-facing rotation, or an initial
+/// guess) with `camera` enlarged by margin_px; see the file comment. `Camera` needs `scalar`,
+/// fx(), fy(), cx(), cy(), width(), height() (PinholeCamera). Throws InvalidArgument for bad
+/// options, an empty cloud, a non-finite point or transform (from render()).
+template <class Cloud, class Camera>
+LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera& camera, const Isometry3<typename Camera::scalar>& T_view_lidar,
+                                                const LidarEdgeOptions& options = {}) {
+  Renderer<typename Camera::scalar> renderer;
+  return lidar_edges(cloud, camera, T_view_lidar, options, renderer);
 }
 
 /// The orientation bin (0..bins-1) of the edge NORMAL of a tangent direction, with

@@ -137,7 +137,7 @@ class MiscalibrationMonitor {
       throw InvalidArgument("MiscalibrationMonitor::push: the image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
                             ", the camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
     }
-    return push(prepare_edge_frame(cloud, image, camera_, view_, options_.edges));
+    return push(prepare_edge_frame(cloud, image, camera_, view_, options_.edges, renderer_));
   }
 
   /// A frame already prepared with prepare_edge_frame(cloud, image, camera, view(), options().edges).
@@ -206,6 +206,7 @@ class MiscalibrationMonitor {
   Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
   Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
   std::deque<PoseOffset> window_;
+  Renderer<Scalar> renderer_;  // the LiDAR edge view's buffers, reused frame to frame
 };
 
 }  // namespace lcec
