@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -104,19 +105,26 @@ namespace detail {
 /// median run of empty pixels between consecutive points of a row (column) of the index map
 /// — the scan's azimuth (beam) step in pixels —, >= 2.
 inline int automatic_gap(const Image<std::int32_t>& index, bool along_columns) {
-  std::vector<int> runs;
+  // The median run (of those < 64) from their histogram: the element of rank count / 2.
+  std::array<std::size_t, 64> runs{};
+  std::size_t count = 0;
   const int lines = along_columns ? index.width() : index.height(), length = along_columns ? index.height() : index.width();
   for (int line = 0; line < lines; ++line) {
     int previous = -1;
     for (int i = 0; i < length; ++i) {
       if ((along_columns ? index(line, i) : index(i, line)) < 0) continue;
-      if (previous >= 0 && i - previous - 1 < 64) runs.push_back(i - previous - 1);
+      if (previous >= 0 && i - previous - 1 < 64) {
+        ++runs[static_cast<std::size_t>(i - previous - 1)];
+        ++count;
+      }
       previous = i;
     }
   }
-  if (runs.empty()) return 2;
-  std::nth_element(runs.begin(), runs.begin() + static_cast<std::ptrdiff_t>(runs.size() / 2), runs.end());
-  return std::max(2, static_cast<int>(std::ceil(1.5 * runs[runs.size() / 2])));
+  if (count == 0) return 2;
+  std::size_t below = 0;
+  int median = 0;
+  while (below + runs[static_cast<std::size_t>(median)] <= count / 2) below += runs[static_cast<std::size_t>(median++)];
+  return std::max(2, static_cast<int>(std::ceil(1.5 * median)));
 }
 
 }  // namespace detail
@@ -127,9 +135,12 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
   options.validate();
   const Image<float> depth = options.densify ? densify_depth(view, options.densify_options) : view.depth;
   const int w = depth.width(), h = depth.height();
-  std::vector<char> chosen(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
-  // Per chosen pixel, the pixel across its (first) jump.
-  std::vector<int> background_x(chosen.size(), -1), background_y(chosen.size(), -1);
+  // Every jump found: the foreground point's pixel and the pixel across the jump. A pixel
+  // found twice keeps its first jump (sparse: a few hundred jumps in a million pixels).
+  struct Jump {
+    int pixel, background_x, background_y;
+  };
+  std::vector<Jump> jumps;
   const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : detail::automatic_gap(view.index, false);
 
   // The pixel holding the point for foreground pixel (x, y), or -1.
@@ -156,11 +167,7 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
         const double threshold = std::max(options.relative_jump * fg, options.min_jump);
         if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
           const int p = source_pixel(a < b ? previous : x, y);
-          if (p >= 0 && !chosen[static_cast<std::size_t>(p)]) {
-            chosen[static_cast<std::size_t>(p)] = 1;
-            background_x[static_cast<std::size_t>(p)] = a < b ? x : previous;
-            background_y[static_cast<std::size_t>(p)] = p / w;
-          }
+          if (p >= 0) jumps.push_back({p, a < b ? x : previous, p / w});
         }
       }
       previous = x;
@@ -178,11 +185,7 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
           const double threshold = std::max(options.vertical_relative_jump * std::min(a, b), options.vertical_min_jump);
           if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
             const int p = source_pixel(x, a < b ? previous : y);
-            if (p >= 0 && !chosen[static_cast<std::size_t>(p)]) {
-              chosen[static_cast<std::size_t>(p)] = 1;
-              background_x[static_cast<std::size_t>(p)] = x;
-              background_y[static_cast<std::size_t>(p)] = a < b ? y : previous;
-            }
+            if (p >= 0) jumps.push_back({p, x, a < b ? y : previous});
           }
         }
         previous = y;
@@ -190,14 +193,16 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     }
   }
 
+  // Row-major, each pixel once with its first jump (the sort is stable).
+  std::stable_sort(jumps.begin(), jumps.end(), [](const Jump& a, const Jump& b) { return a.pixel < b.pixel; });
   std::vector<EdgePoint<Scalar>> edges;
-  for (int p = 0; p < w * h; ++p) {
-    if (!chosen[static_cast<std::size_t>(p)]) continue;
+  for (std::size_t k = 0; k < jumps.size(); ++k) {
+    if (k > 0 && jumps[k].pixel == jumps[k - 1].pixel) continue;
     EdgePoint<Scalar> e;
-    const int x = p % w, y = p / w;
+    const int p = jumps[k].pixel, x = p % w, y = p / w;
     e.index = view.index(x, y);
-    e.background_x = static_cast<Scalar>(background_x[static_cast<std::size_t>(p)]);
-    e.background_y = static_cast<Scalar>(background_y[static_cast<std::size_t>(p)]);
+    e.background_x = static_cast<Scalar>(jumps[k].background_x);
+    e.background_y = static_cast<Scalar>(jumps[k].background_y);
     e.pixel = Eigen::Matrix<Scalar, 2, 1>(static_cast<Scalar>(x), static_cast<Scalar>(y));
     e.depth = static_cast<Scalar>(view.depth(x, y));
     edges.push_back(e);
