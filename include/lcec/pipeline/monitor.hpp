@@ -54,8 +54,8 @@ struct MonitorOptions {
   /// The per-frame alignment: one pyramid level, taus that see a 1 deg drift (~13 px at
   /// KITTI's focal length) and end fine. The image side at half resolution without the
   /// median filter (bench_monitor 20, KITTI raw / KITTI-360 / street): edge preparation
-  /// 89-100 ms a frame instead of 190-215, false alarms 0.7 / 0.7 / 0 % instead of
-  /// 2.1 / 7.2 / 0 %, detection about the same. (Half resolution with the median: 76-87 %
+  /// 89-100 ms a frame instead of 190-215 (35-48 ms since with the Renderer reused), false
+  /// alarms 0.7 / 0.7 / 0 % instead of 2.1 / 7.2 / 0 %, detection about the same. (Half resolution with the median: 76-87 %
   /// false alarms: a 5x5 median there spans 10x10 full-resolution pixels and moves edges.)
   EdgeAlignmentOptions edges = [] {
     EdgeAlignmentOptions o;
