@@ -20,7 +20,7 @@ function(lcec_add_test name target)
   add_test(NAME ${name} COMMAND ${name} ${ARGN})
 endfunction()
 
-foreach(name test_se3 test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp)
+foreach(name test_se3 test_symmetric_eigen test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp)
   lcec_add_test(${name} lcec::lcec)
 endforeach()
 

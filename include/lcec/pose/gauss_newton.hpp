@@ -36,7 +36,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -53,6 +52,7 @@
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/se3.hpp"
+#include "lcec/core/symmetric_eigen.hpp"
 #include "lcec/pose/robust_cost.hpp"
 
 namespace lcec {
@@ -770,14 +770,14 @@ void evaluate(const Terms& terms, const Isometry3<S>& T, NormalEquations<S>& out
 /// tells rank deficiency apart from mere bad units. Returns false when a diagonal entry is
 /// not positive (a direction no residual sees).
 template <class S>
-bool scaled_eigen(const Mat6<S>& A, Vector6<S>& inv_sqrt_diag, Eigen::SelfAdjointEigenSolver<Mat6<S>>& solver) {
+bool scaled_eigen(const Mat6<S>& A, Vector6<S>& inv_sqrt_diag, SymmetricEigen<S, 6>& decomposition) {
   for (int k = 0; k < 6; ++k) {
     if (!(A(k, k) > 0)) return false;
     inv_sqrt_diag(k) = S(1) / std::sqrt(A(k, k));
   }
   const Mat6<S> scaled = inv_sqrt_diag.asDiagonal() * A * inv_sqrt_diag.asDiagonal();
-  solver.compute(scaled);
-  return solver.info() == Eigen::Success;
+  decomposition = symmetric_eigen(scaled);
+  return decomposition.ok;
 }
 
 template <class S>
@@ -858,11 +858,11 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
   }
   const auto rank_problem = [&](const Mat6& A, const char* where) -> std::string {
     Vec6 inv_sqrt_diag;
-    Eigen::SelfAdjointEigenSolver<Mat6> solver;
-    if (!detail::lm::scaled_eigen(A, inv_sqrt_diag, solver)) {
+    SymmetricEigen<Scalar, 6> eigen;
+    if (!detail::lm::scaled_eigen(A, inv_sqrt_diag, eigen)) {
       return std::string("J^T W J has a zero diagonal entry ") + where + ": a pose direction no residual constrains";
     }
-    const Scalar smallest = solver.eigenvalues()(0);
+    const Scalar smallest = eigen.values(0);
     if (!(smallest > degeneracy_threshold)) {
       return std::string("J^T W J is rank-deficient ") + where + " (smallest eigenvalue of the scaled normal matrix " +
              format_number(smallest) + " <= " + format_number(degeneracy_threshold) +
@@ -1008,10 +1008,10 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
   }
   if (current.count > 6) {
     Vec6 inv_sqrt_diag;
-    Eigen::SelfAdjointEigenSolver<Mat6> solver;
-    detail::lm::scaled_eigen(current.JtWJ, inv_sqrt_diag, solver);  // succeeded in rank_problem
+    SymmetricEigen<Scalar, 6> eigen;
+    detail::lm::scaled_eigen(current.JtWJ, inv_sqrt_diag, eigen);  // succeeded in rank_problem
     const Scalar sigma2 = detail::lm::term_weighted_squared_error(terms, T) / static_cast<Scalar>(current.count - 6);
-    const Mat6 scaled_inverse = solver.eigenvectors() * solver.eigenvalues().cwiseInverse().asDiagonal() * solver.eigenvectors().transpose();
+    const Mat6 scaled_inverse = eigen.vectors * eigen.values.cwiseInverse().asDiagonal() * eigen.vectors.transpose();
     result.covariance = sigma2 * (inv_sqrt_diag.asDiagonal() * scaled_inverse * inv_sqrt_diag.asDiagonal());
   }
   return result;

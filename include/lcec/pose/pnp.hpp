@@ -41,7 +41,7 @@
 /// ~85 us with 1 px noise (no early stop), n = 1000: ~120 us.
 ///
 /// Precision: the world points are centred and scaled to unit RMS radius first. When
-/// Scalar is float, Omega is accumulated, decomposed (SelfAdjointEigenSolver, 9x9) and
+/// Scalar is float, Omega is accumulated, decomposed (symmetric_eigen, 9x9) and
 /// minimised in double: in float its near-null eigenvalues would be resolved only to
 /// eps * lambda_max ~ 1e-7 lambda_max, not far below the ~1e-6 that one pixel of noise at
 /// f = 700 gives, and the sums over n points lose digits. The final reprojection polish,
@@ -53,7 +53,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -65,6 +64,7 @@
 #include <vector>
 
 #include "lcec/core/se3.hpp"
+#include "lcec/core/symmetric_eigen.hpp"
 
 namespace lcec {
 
@@ -237,8 +237,7 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
   }
   scatter /= total_weight;
   image_spread /= total_weight;
-  const Eigen::SelfAdjointEigenSolver<Mat3w> scatter_eigen(scatter, Eigen::EigenvaluesOnly);
-  const Vec3w spread2 = scatter_eigen.eigenvalues().cwiseMax(W(0));  // ascending
+  const Vec3w spread2 = symmetric_eigen(scatter).values.cwiseMax(W(0));  // ascending
   // rounding-level spread (1000 eps of the coordinates' size) means one repeated point
   const W rounding = W(1000) * W(eps) * std::max(coordinate_size, W(std::numeric_limits<Scalar>::min()));
   if (!(std::sqrt(spread2(2)) > rounding)) return pnp_failure<Scalar>("all world points are identical");
@@ -280,8 +279,8 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
   if (!Omega.allFinite()) return pnp_failure<Scalar>("the cost matrix is not finite");
 
   // --- regional minima from +-sqrt(3) e_k of every eigenvector of Omega
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<W, 9, 9>> omega_eigen(Omega);
-  if (omega_eigen.info() != Eigen::Success) return pnp_failure<Scalar>("the eigen decomposition of the cost matrix failed");
+  const SymmetricEigen<W, 9> omega_eigen = symmetric_eigen(Omega);
+  if (!omega_eigen.ok) return pnp_failure<Scalar>("the eigen decomposition of the cost matrix failed");
   Mat3w best_R = Mat3w::Identity();
   W best_cost = std::numeric_limits<W>::infinity();
   std::size_t best_in_front = 0;
@@ -289,10 +288,10 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
   Mat3w minima[18];
   int minima_count = 0;
   // a cost at rounding level of Omega's scale cannot be beaten: stop there
-  const W negligible_cost = W(1e3) * std::numeric_limits<W>::epsilon() * omega_eigen.eigenvalues().cwiseAbs().maxCoeff();
+  const W negligible_cost = W(1e3) * std::numeric_limits<W>::epsilon() * omega_eigen.values.cwiseAbs().maxCoeff();
   for (int e = 0; e < 9; ++e) {
     for (int sign = -1; sign <= 1; sign += 2) {
-      const Eigen::Matrix<W, 9, 1> v = (W(sign) * std::sqrt(W(3))) * omega_eigen.eigenvectors().col(e);
+      const Eigen::Matrix<W, 9, 1> v = (W(sign) * std::sqrt(W(3))) * omega_eigen.vectors.col(e);
       const Mat3w R0 = nearest_rotation<W>(Eigen::Map<const Mat3w>(v.data()));
       W cost = 0;
       const Mat3w R = pnp_minimise_rotation<W>(Omega, R0, cost);

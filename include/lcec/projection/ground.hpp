@@ -11,7 +11,6 @@
 /// |normal . p + offset| <= distance. All arithmetic in double.
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstddef>
@@ -22,6 +21,7 @@
 #include "lcec/core/error.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/random.hpp"
+#include "lcec/core/symmetric_eigen.hpp"
 
 namespace lcec {
 
@@ -146,8 +146,7 @@ GroundPlane<Scalar> fit_ground_plane(const Cloud& cloud, const GroundOptions& op
     for (const Eigen::Vector3d& p : points) {
       if (std::abs(best_normal.dot(p) + best_offset) <= options.distance) covariance += (p - centroid) * (p - centroid).transpose();
     }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-    Eigen::Vector3d normal = solver.eigenvectors().col(0);
+    Eigen::Vector3d normal = symmetric_eigen(covariance).vectors.col(0);
     if (normal.z() < 0) normal = -normal;
     const double offset = -normal.dot(centroid);
     const int inliers = count(normal, offset);
