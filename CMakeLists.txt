@@ -6,6 +6,7 @@ option(LCEC_BUILD_EXAMPLES "Build lcec's examples" ${PROJECT_IS_TOP_LEVEL})
 option(LCEC_BUILD_BENCHMARKS "Build lcec's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(LCEC_WITH_IO "Provide lcec::io (image files through Debian's libstb-dev)" ON)
 option(LCEC_WARNINGS_AS_ERRORS "Treat warnings in lcec's own targets as errors" OFF)
+option(LCEC_INSTALL "Install lcec's headers, lcec::compiled and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -28,6 +29,30 @@ target_compile_features(lcec INTERFACE cxx_std_17)
 target_link_libraries(lcec INTERFACE Eigen3::Eigen nanoflann::nanoflann Threads::Threads)
 set(lcec_export_targets lcec)
 
+include(cmake/lcecWarnings.cmake)
+
+# lcec::compiled (opt-in): Calibrator<double> and Calibrator<float> on PinholeCamera, for any
+# segmenter and depth estimator, compiled once. Linking it, a translation unit that calls
+# solve() skips instantiating the pipeline (about a minute and 2 GB of compiler memory at
+# -O2). Built when something links it, or when it is installed.
+if(LCEC_INSTALL)
+  set(lcec_compiled_exclude "")
+else()
+  set(lcec_compiled_exclude EXCLUDE_FROM_ALL)
+endif()
+set(lcec_compiled_sources "")
+foreach(LCEC_SCALAR double float)
+  configure_file(cmake/instantiate_calibrator.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/lcec_compiled/calibrator_${LCEC_SCALAR}.cpp @ONLY)
+  list(APPEND lcec_compiled_sources ${CMAKE_CURRENT_BINARY_DIR}/lcec_compiled/calibrator_${LCEC_SCALAR}.cpp)
+endforeach()
+add_library(lcec_compiled STATIC ${lcec_compiled_exclude} ${lcec_compiled_sources})
+add_library(lcec::compiled ALIAS lcec_compiled)
+set_target_properties(lcec_compiled PROPERTIES EXPORT_NAME compiled POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(lcec_compiled PUBLIC lcec)
+target_compile_definitions(lcec_compiled PUBLIC LCEC_COMPILED)
+lcec_target_warnings(lcec_compiled)
+list(APPEND lcec_export_targets lcec_compiled)
+
 # lcec::io: file readers and image decoding; kept out of the core because of libstb.
 if(LCEC_WITH_IO)
   if(NOT TARGET Stb::Stb)
@@ -39,8 +64,6 @@ if(LCEC_WITH_IO)
   target_link_libraries(lcec_io INTERFACE lcec Stb::Stb)
   list(APPEND lcec_export_targets lcec_io)
 endif()
-
-include(cmake/lcecWarnings.cmake)
 
 if(LCEC_BUILD_TESTS)
   enable_testing()
@@ -54,6 +77,9 @@ if(LCEC_BUILD_BENCHMARKS)
 endif()
 
 # Install + export so that find_package(lcec) works.
+if(NOT LCEC_INSTALL)
+  return()
+endif()
 install(TARGETS ${lcec_export_targets} EXPORT lcecTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(lcec_cmake_dir ${CMAKE_INSTALL_DATADIR}/lcec/cmake)

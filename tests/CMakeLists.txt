@@ -44,15 +44,17 @@ lcec_add_test(test_corner_matching lcec::lcec)
 lcec_add_test(test_dpcm lcec::lcec)
 lcec_add_test(test_mask_matching lcec::lcec)
 lcec_add_test(test_sim lcec::lcec)
-# One translation unit instantiates the Calibrator for the whole suite (each costs minutes to
-# compile): the KITTI case joins it when lcec::io is there.
+# The Calibrator comes ready-made from lcec::compiled (instantiating it costs a TU over a
+# minute); its KITTI case joins the same executable when lcec::io is there.
 if(LCEC_WITH_IO)
   # Its KITTI case is a ctest entry of its own, so that ctest -j runs the two in parallel.
   lcec_add_test(test_calibrator lcec::io --test-case-exclude=*KITTI*)
+  target_link_libraries(test_calibrator PRIVATE lcec::compiled)
   target_compile_definitions(test_calibrator PRIVATE LCEC_TEST_HAVE_IO=1)
   add_test(NAME test_calibrator_kitti COMMAND test_calibrator --test-case=*KITTI*)
 else()
   lcec_add_test(test_calibrator lcec::lcec)
+  target_link_libraries(test_calibrator PRIVATE lcec::compiled)
 endif()
 lcec_add_test(test_prior lcec::lcec)
 lcec_add_test(test_quality lcec::lcec)

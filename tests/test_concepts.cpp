@@ -101,3 +101,44 @@ TEST_CASE("segmenter_channels defaults: 1 for LiDAR views and camera depth, 3 fo
   CHECK(good_segmenter(Image<float>(1, 1), ImageKind::camera_rgb).empty());
   CHECK(good_depth(Image<Rgb8>(2, 3)).width() == 2);
 }
+
+TEST_CASE("SegmenterRef forwards the calls, the image and the kind, and the channels of the segmenter it refers to") {
+  struct Recording {
+    mutable int calls = 0;
+    mutable ImageKind last_kind = ImageKind::camera_rgb;
+    std::vector<Mask> operator()(const Image<float>& image, ImageKind kind) const {
+      ++calls;
+      last_kind = kind;
+      return std::vector<Mask>(static_cast<std::size_t>(image.width()));  // as many masks as columns
+    }
+    int channels(ImageKind kind) const { return kind == ImageKind::lidar_depth ? 2 : 1; }
+  };
+  const Recording recording;
+  const lcec::SegmenterRef ref(recording);
+  static_assert(lcec::is_segmenter_v<lcec::SegmenterRef> && lcec::has_channels_v<lcec::SegmenterRef>);
+  CHECK(ref(Image<float>(5, 2), ImageKind::lidar_depth).size() == 5);
+  CHECK(recording.calls == 1);
+  CHECK(recording.last_kind == ImageKind::lidar_depth);
+  CHECK(lcec::segmenter_channels(ref, ImageKind::lidar_depth) == 2);
+  CHECK(lcec::segmenter_channels(ref, ImageKind::camera_rgb) == 1);
+  // Without a channels member, the defaults of the referred type.
+  const PlainSegmenter plain;
+  CHECK(lcec::segmenter_channels(lcec::SegmenterRef(plain), ImageKind::camera_rgb) == 3);
+  CHECK(lcec::segmenter_channels(lcec::SegmenterRef(plain), ImageKind::lidar_intensity) == 1);
+}
+
+TEST_CASE("DepthEstimatorRef is empty for NoDepthEstimator and forwards to a real estimator") {
+  const lcec::NoDepthEstimator none;
+  const lcec::DepthEstimatorRef empty(none);
+  CHECK_FALSE(static_cast<bool>(empty));
+  CHECK_FALSE(lcec::gives_depth(empty));
+  CHECK_FALSE(lcec::gives_depth(none));
+  const lcec::DepthEstimatorRef ref(good_depth);
+  REQUIRE(static_cast<bool>(ref));
+  CHECK(lcec::gives_depth(ref));
+  CHECK(lcec::gives_depth(good_depth));
+  const Image<float> depth = ref(Image<Rgb8>(4, 3));
+  CHECK(depth.width() == 4);
+  CHECK(depth.height() == 3);
+  static_assert(lcec::is_depth_estimator_v<lcec::DepthEstimatorRef>);
+}

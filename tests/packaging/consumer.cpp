@@ -1,5 +1,6 @@
-// A tiny lcec user: projects a point through an extrinsic and, with lcec::io, writes a PNG.
-// Exits non-zero when anything is off, so ctest sees a broken package.
+// A tiny lcec user: projects a point through an extrinsic, with lcec::compiled runs a
+// Calibrator, and with lcec::io writes a PNG. Exits non-zero when anything is off, so ctest
+// sees a broken package.
 #include <lcec/lcec.hpp>
 #ifdef CONSUMER_WITH_IO
 #include <lcec/io.hpp>
@@ -18,6 +19,11 @@ int main(int argc, char** argv) {
     std::cerr << "unexpected projection " << uv.transpose() << '\n';
     return 1;
   }
+#ifdef CONSUMER_WITH_COMPILED
+  // solve() comes from the library (LCEC_COMPILED): with no scene it says so.
+  const lcec::Calibrator<double> calibrator(camera);
+  if (calibrator.solve().status != lcec::CalibrationStatus::no_scenes) return 1;
+#endif
 #ifdef CONSUMER_WITH_IO
   if (argc > 1) {
     lcec::Image<lcec::Rgb8> image(8, 4, 1, lcec::Rgb8{10, 200, 30});

@@ -180,15 +180,16 @@ SceneDiscrimination<typename Camera::scalar> scene_discriminator(const Cloud& cl
   const Image<float> rgb = segmenter_channels(segmenter, ImageKind::camera_rgb) == 1 ? to_grey(image) : to_float(image);
   result.camera_rgb_segments = detail::segment_with_corners(segmenter, rgb, ImageKind::camera_rgb, options.corners);
   result.camera_rgb = feature_density<S>(result.camera_rgb_segments.masks, result.camera_rgb_segments.corner_counts);
+  const bool estimates_depth = gives_depth(depth_estimator);
   if constexpr (!std::is_same_v<DepthEstimator, NoDepthEstimator>) {
-    result.camera_depth_map = detail::normalise_depth_map(detail::estimate_depth(depth_estimator, image, "scene_discriminator"));
-    result.camera_depth_segments = detail::segment_with_corners(segmenter, result.camera_depth_map, ImageKind::camera_depth, options.corners);
-    result.camera_depth = feature_density<S>(result.camera_depth_segments.masks, result.camera_depth_segments.corner_counts);
-    result.depth_pathway = true;
-  } else {
-    (void)depth_estimator;
-    result.note = "no depth estimator: the spatial pathway (LDP <-> camera depth) is off";
+    if (estimates_depth) {
+      result.camera_depth_map = detail::normalise_depth_map(detail::estimate_depth(depth_estimator, image, "scene_discriminator"));
+      result.camera_depth_segments = detail::segment_with_corners(segmenter, result.camera_depth_map, ImageKind::camera_depth, options.corners);
+      result.camera_depth = feature_density<S>(result.camera_depth_segments.masks, result.camera_depth_segments.corner_counts);
+      result.depth_pathway = true;
+    }
   }
+  if (!estimates_depth) result.note = "no depth estimator: the spatial pathway (LDP <-> camera depth) is off";
 
   // LiDAR side: LIP_0 and LDP_0 of the first virtual camera.
   const Isometry3<S> T_center = T_initial_camera_lidar != nullptr ? *T_initial_camera_lidar : front_facing_rotation<S>();

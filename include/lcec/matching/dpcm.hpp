@@ -430,20 +430,21 @@ DpcmResult<typename Camera::scalar> dual_path_matching(const Cloud& cloud, const
   for (const auto& pose : intensity_views) jobs.emplace_back(0, pose);
 
   std::vector<char> ground_points;
+  const bool estimates_depth = gives_depth(depth_estimator);
   if constexpr (!std::is_same_v<DepthEstimator, NoDepthEstimator>) {
-    const Image<float> estimated = detail::estimate_depth(depth_estimator, image, "dual_path_matching");
-    const Image<float> normalised = detail::normalise_depth_map(estimated);
-    sides.push_back(prepare_camera_side(Pathway::spatial, normalised, normalised, segmenter, options));
-    for (const auto& pose : depth_views) jobs.emplace_back(1, pose);
-    result.spatial_pathway = true;
-    if (options.remove_ground_for_depth && !depth_views.empty()) {
-      GroundPlane<double> ground = fit_ground_plane(cloud, options.ground);
-      if (ground.ok()) ground_points = std::move(ground.inlier_mask);
+    if (estimates_depth) {
+      const Image<float> estimated = detail::estimate_depth(depth_estimator, image, "dual_path_matching");
+      const Image<float> normalised = detail::normalise_depth_map(estimated);
+      sides.push_back(prepare_camera_side(Pathway::spatial, normalised, normalised, segmenter, options));
+      for (const auto& pose : depth_views) jobs.emplace_back(1, pose);
+      result.spatial_pathway = true;
+      if (options.remove_ground_for_depth && !depth_views.empty()) {
+        GroundPlane<double> ground = fit_ground_plane(cloud, options.ground);
+        if (ground.ok()) ground_points = std::move(ground.inlier_mask);
+      }
     }
-  } else {
-    (void)depth_estimator;
-    result.note = "no depth estimator: the spatial pathway (LDP <-> camera depth) is off";
   }
+  if (!estimates_depth) result.note = "no depth estimator: the spatial pathway (LDP <-> camera depth) is off";
 
   std::vector<ViewMatches<S>> views(jobs.size());
   std::vector<std::vector<Correspondence<S>>> found(jobs.size());

@@ -118,6 +118,37 @@ struct CalibrationProgress {
   std::string message;
 };
 
+namespace detail {
+
+/// A scene as Calibrator stores it: the cloud as PointXYZI, the image at the working resolution.
+template <class Scalar>
+struct CalibrationScene {
+  std::vector<PointXYZI> cloud;
+  Image<Rgb8> image;
+  std::optional<Isometry3<Scalar>> initial_guess;
+};
+
+/// Forwards solve()'s progress to the user's callback, one call at a time.
+struct ProgressSink {
+  const std::function<void(const CalibrationProgress&)>* callback = nullptr;
+  std::mutex* mutex = nullptr;
+  void operator()(const std::string& stage, int scene, const std::string& message) const {
+    if (callback == nullptr || !*callback) return;
+    const std::lock_guard<std::mutex> lock(*mutex);
+    (*callback)(CalibrationProgress{stage, scene, message});
+  }
+};
+
+/// Calibrator::solve()'s work. It sees the segmenter and the depth estimator only through
+/// type-erased references, so one instantiation per (Scalar, Camera) serves every segmenter,
+/// and lcec::compiled can hold it ready-made (see the end of this file).
+template <class Scalar, class Camera>
+CalibrationResult<Scalar> solve_calibration(const std::vector<CalibrationScene<Scalar>>& scenes, const Camera& camera,
+                                            const CalibrationOptions& options, const SegmenterRef& segmenter,
+                                            const DepthEstimatorRef& depth_estimator, const ProgressSink& report);
+
+}  // namespace detail
+
 /// Calibrates T_camera_lidar of one camera from scenes added one by one.
 ///   Calibrator<double> calibrator(camera);
 ///   for (...) calibrator.add_scene(cloud, image);
@@ -180,14 +211,13 @@ class Calibrator {
 
   /// Runs every stage over the scenes added so far. Never throws for data it cannot
   /// calibrate: the status and reason say which stage gave up and why.
-  CalibrationResult<Scalar> solve() const;
+  CalibrationResult<Scalar> solve() const {
+    return detail::solve_calibration(scenes_, working_camera_, options_, SegmenterRef(segmenter_), DepthEstimatorRef(depth_estimator_),
+                                     detail::ProgressSink{&progress_, &progress_mutex_});
+  }
 
  private:
-  struct Scene {
-    std::vector<PointXYZI> cloud;
-    Image<Rgb8> image;
-    std::optional<Isometry3<Scalar>> initial_guess;
-  };
+  using Scene = detail::CalibrationScene<Scalar>;
 
   template <class Cloud>
   SceneReport<Scalar> store(const Cloud& cloud, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess) {
@@ -215,12 +245,6 @@ class Calibrator {
     return report;
   }
 
-  void report(const std::string& stage, int scene, const std::string& message) const {
-    if (!progress_) return;
-    const std::lock_guard<std::mutex> lock(progress_mutex_);
-    progress_(CalibrationProgress{stage, scene, message});
-  }
-
   Camera camera_;
   Camera working_camera_;
   CalibrationOptions options_;
@@ -239,24 +263,26 @@ inline double seconds_since(std::chrono::steady_clock::time_point start) {
 
 }  // namespace detail
 
-template <class Scalar, class Segmenter, class DepthEstimator, class Camera>
-CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>::solve() const {
+template <class Scalar, class Camera>
+CalibrationResult<Scalar> detail::solve_calibration(const std::vector<CalibrationScene<Scalar>>& scenes, const Camera& camera,
+                                                    const CalibrationOptions& options, const SegmenterRef& segmenter,
+                                                    const DepthEstimatorRef& depth_estimator, const ProgressSink& report) {
   using Clock = std::chrono::steady_clock;
-  constexpr bool spatial = !std::is_same_v<DepthEstimator, NoDepthEstimator>;
+  using Scene = CalibrationScene<Scalar>;
+  const bool spatial = static_cast<bool>(depth_estimator);
   const auto t_total = Clock::now();
   CalibrationResult<Scalar> result;
-  const std::size_t n = scenes_.size();
+  const std::size_t n = scenes.size();
   if (n == 0) {
     result.reason = "no scenes: call add_scene() first";
     return result;
   }
-  const int threads = options_.num_threads;
-  const Camera& camera = working_camera_;
+  const int threads = options.num_threads;
   // The prior: the options', else the first guess with the default uncertainty, else the default.
-  if (options_.prior) {
-    result.prior = *options_.prior;
+  if (options.prior) {
+    result.prior = *options.prior;
   } else {
-    for (const Scene& scene : scenes_) {
+    for (const Scene& scene : scenes) {
       if (scene.initial_guess) {
         result.prior.T_camera_lidar = scene.initial_guess->template cast<double>();
         break;
@@ -265,21 +291,21 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   }
   result.T_start = result.prior.T_camera_lidar.template cast<Scalar>();
   const auto centre_of = [&](std::size_t t) -> const Isometry3<Scalar>& {
-    return scenes_[t].initial_guess ? *scenes_[t].initial_guess : result.T_start;
+    return scenes[t].initial_guess ? *scenes[t].initial_guess : result.T_start;
   };
   result.scenes.resize(n);
   for (std::size_t t = 0; t < n; ++t) {
     result.scenes[t].index = static_cast<int>(t);
-    result.scenes[t].points = scenes_[t].cloud.size();
-    result.scenes[t].initial_guess = scenes_[t].initial_guess.has_value();
+    result.scenes[t].points = scenes[t].cloud.size();
+    result.scenes[t].initial_guess = scenes[t].initial_guess.has_value();
   }
 
   // 1. Discriminator: densities and view counts; its camera masks are reused by DPCM.
   auto t_stage = Clock::now();
   std::vector<SceneDiscrimination<Scalar>> discrimination(n);
   detail::parallel_for(n, threads, [&](std::size_t t) {
-    discrimination[t] = scene_discriminator(scenes_[t].cloud, scenes_[t].image, camera, segmenter_, depth_estimator_,
-                                            options_.discriminator, &centre_of(t));
+    discrimination[t] = scene_discriminator(scenes[t].cloud, scenes[t].image, camera, segmenter, depth_estimator,
+                                            options.discriminator, &centre_of(t));
     SceneReport<Scalar>& scene = result.scenes[t];
     const SceneDiscrimination<Scalar>& d = discrimination[t];
     scene.camera_rgb = d.camera_rgb;
@@ -299,20 +325,20 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   // 2. Coarse dense edge alignment over all scenes.
   std::vector<EdgeFrame<Scalar>> frames;
   Isometry3<Scalar> T = result.T_start;
-  EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options_.edges);
-  if (options_.coarse != CoarseStage::none || options_.edge_term_weight > 0) {
+  EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options.edges);
+  if (options.coarse != CoarseStage::none || options.edge_term_weight > 0) {
     t_stage = Clock::now();
     const Eigen::Matrix<Scalar, 3, 1> lidar_origin = result.prior.lidar_origin.template cast<Scalar>();
     edge_options.num_threads = threads;
-    edge_options.global_search = options_.coarse == CoarseStage::global_search;
+    edge_options.global_search = options.coarse == CoarseStage::global_search;
     frames.resize(n);
     detail::parallel_for(n, threads, [&](std::size_t t) {
-      frames[t] = prepare_edge_frame(scenes_[t].cloud, scenes_[t].image, camera, levelled_edge_view(centre_of(t), edge_options.view_heading_step_deg, lidar_origin), edge_options);
+      frames[t] = prepare_edge_frame(scenes[t].cloud, scenes[t].image, camera, levelled_edge_view(centre_of(t), edge_options.view_heading_step_deg, lidar_origin), edge_options);
       result.scenes[t].edge_points = static_cast<int>(frames[t].size());
       report("edges", static_cast<int>(t), std::to_string(frames[t].size()) + " LiDAR edge points");
     });
     result.timings.edge_preparation = detail::seconds_since(t_stage);
-    if (options_.coarse != CoarseStage::none) {
+    if (options.coarse != CoarseStage::none) {
       t_stage = Clock::now();
       const EdgeAlignmentResult<Scalar> coarse = align_edges(frames, camera, result.T_start, edge_options);
       result.timings.coarse_alignment = detail::seconds_since(t_stage);
@@ -335,17 +361,17 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   // 3. Camera sides once per scene (from the discriminator's masks), ground points for the
   // spatial pathway's views.
   t_stage = Clock::now();
-  DpcmOptions dpcm = options_.matching;
+  DpcmOptions dpcm = options.matching;
   dpcm.num_threads = 1;
   std::vector<CameraSide> textural_sides(n), spatial_sides(spatial ? n : 0);
   std::vector<std::vector<char>> ground(spatial ? n : 0);
   detail::parallel_for(n, threads, [&](std::size_t t) {
-    textural_sides[t] = camera_side_from_masks(Pathway::textural, discrimination[t].camera_rgb_segments.masks, to_grey(scenes_[t].image), dpcm);
-    if constexpr (spatial) {
+    textural_sides[t] = camera_side_from_masks(Pathway::textural, discrimination[t].camera_rgb_segments.masks, to_grey(scenes[t].image), dpcm);
+    if (spatial) {
       spatial_sides[t] = camera_side_from_masks(Pathway::spatial, discrimination[t].camera_depth_segments.masks,
                                                 discrimination[t].camera_depth_map, dpcm);
       if (dpcm.remove_ground_for_depth) {
-        GroundPlane<double> plane = fit_ground_plane(scenes_[t].cloud, dpcm.ground);
+        GroundPlane<double> plane = fit_ground_plane(scenes[t].cloud, dpcm.ground);
         if (plane.ok()) ground[t] = std::move(plane.inlier_mask);
       }
     }
@@ -353,10 +379,10 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   result.timings.matching += detail::seconds_since(t_stage);
 
   // 4. Rounds of DPCM at views around the estimate, then the multi-scene PnP.
-  MultiSceneOptions pose_options = options_.pose;
+  MultiSceneOptions pose_options = options.pose;
   pose_options.num_threads = threads;
   std::vector<std::pair<bool, Isometry3<Scalar>>> scene_poses;  // of the last round that gave a pose
-  for (int round = 0; round < options_.matching_rounds; ++round) {
+  for (int round = 0; round < options.matching_rounds; ++round) {
     t_stage = Clock::now();
     struct Job {
       std::size_t scene;
@@ -365,11 +391,11 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     };
     std::vector<Job> jobs;
     for (std::size_t t = 0; t < n; ++t) {
-      for (const auto& pose : detail::place_views(discrimination[t].n_intensity, T, options_.discriminator)) {
+      for (const auto& pose : detail::place_views(discrimination[t].n_intensity, T, options.discriminator)) {
         jobs.push_back({t, Pathway::textural, pose});
       }
       if (spatial) {
-        for (const auto& pose : detail::place_views(discrimination[t].n_depth, T, options_.discriminator)) {
+        for (const auto& pose : detail::place_views(discrimination[t].n_depth, T, options.discriminator)) {
           jobs.push_back({t, Pathway::spatial, pose});
         }
       }
@@ -381,7 +407,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
       const bool is_spatial = job.pathway == Pathway::spatial;
       const CameraSide& side = is_spatial ? spatial_sides[job.scene] : textural_sides[job.scene];
       const std::vector<char>* exclude = is_spatial && !ground[job.scene].empty() ? &ground[job.scene] : nullptr;
-      views[k] = match_view(scenes_[job.scene].cloud, camera, job.pose, side, segmenter_, dpcm, 0, found[k], exclude);
+      views[k] = match_view(scenes[job.scene].cloud, camera, job.pose, side, segmenter, dpcm, 0, found[k], exclude);
     });
     // Per scene, views in job order: view indices are local to the scene.
     std::vector<SceneCorrespondences<Scalar>> correspondences(n);
@@ -419,8 +445,8 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
 
     t_stage = Clock::now();
     MultiSceneResult<Scalar> pose;
-    if (options_.edge_term_weight > 0) {
-      const EdgeAlignmentTerm<Scalar, Camera> edge_term(frames, camera, options_.edge_term_tau_px, options_.edge_term_weight);
+    if (options.edge_term_weight > 0) {
+      const EdgeAlignmentTerm<Scalar, Camera> edge_term(frames, camera, options.edge_term_tau_px, options.edge_term_weight);
       pose = solve_multi_scene(correspondences, camera, pose_options, edge_term);
     } else {
       pose = solve_multi_scene(correspondences, camera, pose_options);
@@ -449,9 +475,9 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
     report("pose", -1, "round " + std::to_string(round + 1) + ": " + std::to_string(pose.refinement.iterations) + " LM iterations");
   }
   result.T_camera_lidar = T;
-  if (options_.quality.enabled) {
+  if (options.quality.enabled) {
     t_stage = Clock::now();
-    result.quality = assess_quality(T, result.T_coarse, scene_poses, std::move(frames), camera, edge_options, options_.quality, threads);
+    result.quality = assess_quality(T, result.T_coarse, scene_poses, std::move(frames), camera, edge_options, options.quality, threads);
     result.timings.quality = detail::seconds_since(t_stage);
   } else {
     result.quality.reason = "CalibrationOptions::quality.enabled is false";
@@ -460,7 +486,7 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   if (!outside.empty()) {
     result.status = CalibrationStatus::on_prior_boundary;
     result.reason = outside + ": the data prefer a pose the prior excludes (widen the prior, or check the inputs)";
-  } else if (options_.quality.enabled && result.quality.verdict != Verdict::reliable) {
+  } else if (options.quality.enabled && result.quality.verdict != Verdict::reliable) {
     result.status = CalibrationStatus::unreliable;
     result.reason = std::string("quality ") + to_string(result.quality.verdict) + ": " + result.quality.reason;
   } else {
@@ -469,5 +495,18 @@ CalibrationResult<Scalar> Calibrator<Scalar, Segmenter, DepthEstimator, Camera>:
   result.timings.total = detail::seconds_since(t_total);
   return result;
 }
+
+// lcec::compiled (CMake target) holds solve_calibration ready-made for PinholeCamera<double>
+// and <float>, with every segmenter and depth estimator (they are type-erased). It defines
+// LCEC_COMPILED for its users, whose translation units then see the definition above but do
+// not instantiate it. The macro also writes the library's own instantiations.
+#define LCEC_INSTANTIATE_SOLVE_CALIBRATION(PREFIX, S)                                                                              \
+  PREFIX template CalibrationResult<S> detail::solve_calibration<S, PinholeCamera<S>>(                                             \
+      const std::vector<detail::CalibrationScene<S>>&, const PinholeCamera<S>&, const CalibrationOptions&, const SegmenterRef&, \
+      const DepthEstimatorRef&, const detail::ProgressSink&);
+#ifdef LCEC_COMPILED
+LCEC_INSTANTIATE_SOLVE_CALIBRATION(extern, double)
+LCEC_INSTANTIATE_SOLVE_CALIBRATION(extern, float)
+#endif
 
 }  // namespace lcec

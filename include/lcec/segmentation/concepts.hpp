@@ -78,4 +78,62 @@ constexpr void check_depth_estimator() {
                 "const` (relative depth, any monotone scale), or be lcec::NoDepthEstimator.");
 }
 
+/// A non-owning, type-erased Segmenter: the pipeline's stages are instantiated once with it
+/// instead of once per segmenter type (each copy of them costs a minute of compile time).
+/// The segmenter must outlive the reference.
+class SegmenterRef {
+ public:
+  template <class S, class = std::enable_if_t<!std::is_same_v<S, SegmenterRef>>>
+  explicit SegmenterRef(const S& segmenter)
+      : object_(&segmenter),
+        segment_([](const void* object, const Image<float>& image, ImageKind kind) -> std::vector<Mask> {
+          return (*static_cast<const S*>(object))(image, kind);
+        }),
+        channels_([](const void* object, ImageKind kind) { return segmenter_channels(*static_cast<const S*>(object), kind); }) {
+    check_segmenter<S>();
+  }
+  std::vector<Mask> operator()(const Image<float>& image, ImageKind kind) const { return segment_(object_, image, kind); }
+  int channels(ImageKind kind) const { return channels_(object_, kind); }
+
+ private:
+  const void* object_;
+  std::vector<Mask> (*segment_)(const void*, const Image<float>&, ImageKind);
+  int (*channels_)(const void*, ImageKind);
+};
+
+/// A non-owning, type-erased DepthEstimator; empty (no depth, the spatial pathway off) when
+/// made from NoDepthEstimator. The estimator must outlive the reference.
+class DepthEstimatorRef {
+ public:
+  template <class D, class = std::enable_if_t<!std::is_same_v<D, DepthEstimatorRef>>>
+  explicit DepthEstimatorRef(const D& depth_estimator) {
+    check_depth_estimator<D>();
+    if constexpr (!std::is_same_v<D, NoDepthEstimator>) {
+      object_ = &depth_estimator;
+      estimate_ = [](const void* object, const Image<Rgb8>& rgb) -> Image<float> { return (*static_cast<const D*>(object))(rgb); };
+    }
+  }
+  explicit operator bool() const noexcept { return estimate_ != nullptr; }
+  /// Precondition: not empty.
+  Image<float> operator()(const Image<Rgb8>& rgb) const { return estimate_(object_, rgb); }
+
+ private:
+  const void* object_ = nullptr;
+  Image<float> (*estimate_)(const void*, const Image<Rgb8>&) = nullptr;
+};
+
+/// Whether `depth_estimator` gives depth: false for NoDepthEstimator and an empty DepthEstimatorRef.
+template <class D>
+bool gives_depth(const D& depth_estimator) noexcept {
+  if constexpr (std::is_same_v<D, NoDepthEstimator>) {
+    (void)depth_estimator;
+    return false;
+  } else if constexpr (std::is_same_v<D, DepthEstimatorRef>) {
+    return static_cast<bool>(depth_estimator);
+  } else {
+    (void)depth_estimator;
+    return true;
+  }
+}
+
 }  // namespace lcec
