@@ -1,7 +1,8 @@
 #pragma once
 /// \file
 /// Umbrella header of the lcec core (Eigen + nanoflann only). File readers and image
-/// decoding are in <lcec/io.hpp> (target lcec::io).
+/// decoding are in <lcec/io.hpp> (target lcec::io), the synthetic scenes in
+/// <lcec/sim/street.hpp> and <lcec/sim/correspondences.hpp>.
 
 #include "lcec/alignment/distance_transform.hpp"
 #include "lcec/alignment/edge_alignment.hpp"
@@ -14,6 +15,7 @@
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
+#include "lcec/core/symmetric_eigen.hpp"
 #include "lcec/discriminator/feature_density.hpp"
 #include "lcec/discriminator/scene_discriminator.hpp"
 #include "lcec/matching/corner_matching.hpp"
@@ -42,4 +44,3 @@
 #include "lcec/segmentation/graph_segmenter.hpp"
 #include "lcec/segmentation/mask.hpp"
 #include "lcec/segmentation/patch.hpp"
-#include "lcec/sim/street.hpp"
