@@ -349,8 +349,13 @@ inline std::vector<MatchPair> corner_candidates(const std::vector<CornerFeature>
   // float differences; gathering with (1 + 1e-4) r^2 keeps every pair the exact test below
   // accepts (float rounding is ~1e-7 relative), the test then drops the extra ones.
   const double gather_radius2 = radius * radius * (1.0 + 1e-4);
+#if NANOFLANN_VERSION >= 0x150  // 1.5 renamed the search options and the radius results' type
+  const nanoflann::SearchParameters params(0.0f, false);
+  std::vector<nanoflann::ResultItem<std::uint32_t, double>> found;
+#else
   const nanoflann::SearchParams params(32, 0.0f, false);
   std::vector<std::pair<std::uint32_t, double>> found;
+#endif
   std::vector<int> cols;
   for (std::size_t i = 0; i < virtual_corners.size(); ++i) {
     const CornerFeature& v = virtual_corners[i];
