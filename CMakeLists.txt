@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.21)
-project(lcec VERSION 0.1.0 DESCRIPTION "Online target-free LiDAR-camera extrinsic calibration (EdO-LCEC)" LANGUAGES CXX)
+project(lcec VERSION 0.2.0 DESCRIPTION "Online target-free LiDAR-camera extrinsic calibration (EdO-LCEC)" LANGUAGES CXX)
 
 option(LCEC_BUILD_TESTS "Build lcec's tests" ${PROJECT_IS_TOP_LEVEL})
 option(LCEC_BUILD_EXAMPLES "Build lcec's examples" ${PROJECT_IS_TOP_LEVEL})
@@ -9,6 +9,13 @@ option(LCEC_WARNINGS_AS_ERRORS "Treat warnings in lcec's own targets as errors" 
 option(LCEC_INSTALL "Install lcec's headers, lcec::compiled and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+# include/lcec/version.hpp states the same version as project() above.
+file(STRINGS include/lcec/version.hpp lcec_version_lines REGEX "^#define LCEC_VERSION_(MAJOR|MINOR|PATCH) ")
+string(REGEX REPLACE "[^;]*MAJOR ([0-9]+);[^;]*MINOR ([0-9]+);[^;]*PATCH ([0-9]+)" "\\1.\\2.\\3" lcec_header_version "${lcec_version_lines}")
+if(NOT lcec_header_version VERSION_EQUAL PROJECT_VERSION)
+  message(FATAL_ERROR "include/lcec/version.hpp says ${lcec_header_version}, project() says ${PROJECT_VERSION}")
+endif()
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 

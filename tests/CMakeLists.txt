@@ -67,6 +67,16 @@ if(LCEC_WITH_IO)
   endforeach()
 endif()
 
+# Compiled, never run: all public headers under -Wconversion as well (tests/header_check.cpp).
+if(LCEC_WITH_IO)
+  add_library(lcec_header_check OBJECT header_check.cpp)
+  target_link_libraries(lcec_header_check PRIVATE lcec::io)
+  lcec_target_warnings(lcec_header_check)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(lcec_header_check PRIVATE -Wconversion)
+  endif()
+endif()
+
 add_subdirectory(packaging)
 lcec_add_test(test_graph_segmenter lcec::lcec)
 lcec_add_test(test_concepts lcec::lcec)

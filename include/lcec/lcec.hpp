@@ -44,3 +44,4 @@
 #include "lcec/segmentation/graph_segmenter.hpp"
 #include "lcec/segmentation/mask.hpp"
 #include "lcec/segmentation/patch.hpp"
+#include "lcec/version.hpp"

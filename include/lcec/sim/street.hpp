@@ -115,7 +115,7 @@ inline PinholeCamerad kitti_like_camera() { return PinholeCamerad(721.5377, 721.
 /// 0.27 m ahead of the LiDAR, after the front-facing rotation.
 inline Isometry3d default_T_camera_lidar() {
   Isometry3d offset = Isometry3d::Identity();
-  offset.linear() = Eigen::AngleAxisd(0.8 * EIGEN_PI / 180.0, Eigen::Vector3d(0.7, 1.0, -0.6).normalized()).toRotationMatrix();
+  offset.linear() = Eigen::AngleAxisd(0.8 * double(EIGEN_PI) / 180.0, Eigen::Vector3d(0.7, 1.0, -0.6).normalized()).toRotationMatrix();
   offset.translation() = Eigen::Vector3d(0.06, -0.08, -0.27);
   return offset * front_facing_rotation<double>();
 }
@@ -675,10 +675,10 @@ inline void scan_lidar(const StreetWorld& world, const Isometry3d& T_world_lidar
   Random rng(detail::mix_seed(noise_seed, 11));
   const Eigen::Matrix3d R = T_world_lidar.linear();
   const Eigen::Vector3d o = T_world_lidar.translation();
-  const double deg = EIGEN_PI / 180.0;
+  const double deg = double(EIGEN_PI) / 180.0;
   std::vector<double> cos_az(static_cast<std::size_t>(lidar.azimuth_steps)), sin_az(cos_az.size());
   for (int k = 0; k < lidar.azimuth_steps; ++k) {
-    const double az = 2.0 * EIGEN_PI * k / lidar.azimuth_steps;
+    const double az = 2.0 * double(EIGEN_PI) * k / lidar.azimuth_steps;
     cos_az[static_cast<std::size_t>(k)] = std::cos(az);
     sin_az[static_cast<std::size_t>(k)] = std::sin(az);
   }
@@ -775,7 +775,7 @@ inline std::vector<Isometry3d> street_trajectory(const StreetOptions& options) {
   std::vector<Isometry3d> poses;
   for (int i = 0; i < options.scenes; ++i) {
     Isometry3d T = Isometry3d::Identity();
-    const double y = -1.75 + rng.uniform(-0.4, 0.4), yaw = rng.uniform(-3.0, 3.0) * EIGEN_PI / 180.0;
+    const double y = -1.75 + rng.uniform(-0.4, 0.4), yaw = rng.uniform(-3.0, 3.0) * double(EIGEN_PI) / 180.0;
     T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(i * options.scene_spacing_m, y, options.lidar_height_m);
     poses.push_back(T);
@@ -836,7 +836,7 @@ namespace detail {
 /// left-multiplied in the camera frame).
 inline Isometry3d camera_at(const Eigen::Vector3d& centre, double yaw_deg, const Eigen::Matrix3d& tilt = Eigen::Matrix3d::Identity()) {
   const Eigen::Matrix3d R =
-      tilt * front_facing_rotation<double>().linear() * Eigen::AngleAxisd(-yaw_deg * EIGEN_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      tilt * front_facing_rotation<double>().linear() * Eigen::AngleAxisd(-yaw_deg * double(EIGEN_PI) / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   Isometry3d T = Isometry3d::Identity();
   T.linear() = R;
   T.translation() = -R * centre;
@@ -844,7 +844,7 @@ inline Isometry3d camera_at(const Eigen::Vector3d& centre, double yaw_deg, const
 }
 
 inline Eigen::Matrix3d small_tilt(double angle_deg, const Eigen::Vector3d& axis) {
-  return Eigen::AngleAxisd(angle_deg * EIGEN_PI / 180.0, axis.normalized()).toRotationMatrix();
+  return Eigen::AngleAxisd(angle_deg * double(EIGEN_PI) / 180.0, axis.normalized()).toRotationMatrix();
 }
 
 }  // namespace detail

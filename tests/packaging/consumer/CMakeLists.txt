@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.21)
 project(lcec_consumer LANGUAGES CXX)
 option(CONSUMER_WITH_IO "lcec was built with lcec::io" ON)
-find_package(lcec 0.1 REQUIRED)
+find_package(lcec 0.2 REQUIRED)
 add_executable(lcec_consumer ../consumer.cpp)
 # The installed lcec::compiled: the consumer's call to Calibrator<double>::solve links to it.
 target_link_libraries(lcec_consumer PRIVATE lcec::compiled)
