@@ -72,6 +72,27 @@ if(LCEC_WITH_IO)
   list(APPEND lcec_export_targets lcec_io)
 endif()
 
+# API pages from the headers' /// comments: cmake --build <build> --target docs (needs
+# Doxygen; writes <build>/docs/html/index.html).
+if(PROJECT_IS_TOP_LEVEL)
+  find_package(Doxygen QUIET)
+  if(DOXYGEN_FOUND)
+    set(DOXYGEN_PROJECT_NAME lcec)
+    set(DOXYGEN_PROJECT_NUMBER ${PROJECT_VERSION})
+    set(DOXYGEN_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/docs)
+    set(DOXYGEN_USE_MDFILE_AS_MAINPAGE README.md)
+    set(DOXYGEN_EXTRACT_ALL YES)
+    set(DOXYGEN_EXCLUDE_SYMBOLS detail)
+    set(DOXYGEN_EXCLUDE_PATTERNS */detail/*)
+    set(DOXYGEN_STRIP_FROM_INC_PATH ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    set(DOXYGEN_GENERATE_LATEX NO)
+    set(DOXYGEN_WARN_IF_UNDOCUMENTED NO)
+    set(DOXYGEN_QUIET YES)
+    doxygen_add_docs(docs include/lcec README.md ARCHITECTURE.md CHANGELOG.md WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                     COMMENT "lcec API pages -> ${CMAKE_CURRENT_BINARY_DIR}/docs/html")
+  endif()
+endif()
+
 if(LCEC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -124,7 +124,7 @@ int main() {
   const int runs = 30;
   std::printf("data: %s, %dx%d, median of %d runs, single thread\n", source.c_str(), w, h, runs);
 
-  lcec::CannyOptions options;  // DESIGN §4 defaults
+  lcec::CannyOptions options;  // the first design's defaults
   lcec::CannyWorkspace canny_ws;
   lcec::DistanceTransformWorkspace dt_ws;
   lcec::EdgeMap edges;

@@ -1,7 +1,7 @@
 /// \file
 /// bench_matching: mutual nearest neighbours within a gate, lcec::mutual_nearest_within (a
 /// uniform grid over b) against the brute force (the full distance matrix + the dense
-/// lcec::mutual_minima), on corner sets shaped like DPCM's (DESIGN.md §4).
+/// lcec::mutual_minima), on corner sets shaped like DPCM's (ARCHITECTURE.md "Corner matching").
 ///
 /// Data: n random corners a in a 1242 x 375 image; b = a + uniform noise in [-1, 1) px per
 /// axis, plus 0.2 n random corners, shuffled; gate 10 px; n = 500, 2000, 5000; seed 0.

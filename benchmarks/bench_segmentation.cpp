@@ -46,7 +46,7 @@ lcec::Image<float> synthetic_rgb(int w, int h) {
 
 /// A LiDAR-like [LIP, inverse depth] view: ground with inverse depth falling towards the
 /// horizon, box obstacles at fixed depths, no data (0) above the horizon; as after the
-/// densification of DESIGN §7 (beam gaps already filled).
+/// densification of ARCHITECTURE.md "Measured choices" (beam gaps already filled).
 lcec::Image<float> synthetic_lidar(int w, int h) {
   lcec::Random rng(2);
   lcec::Image<float> image(w, h, 2, 0.0f);

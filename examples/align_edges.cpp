@@ -1,4 +1,4 @@
-// Dense edge alignment (DESIGN.md §4 "Dense edge alignment") on the real data sets of
+// Dense edge alignment (ARCHITECTURE.md "Dense edge alignment") on the real data sets of
 // ../shared/data: how well align_edges() finds the extrinsic of KITTI raw and KITTI-360
 // from several frames jointly, and where the objective's minimum sits on single frames.
 //

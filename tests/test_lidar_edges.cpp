@@ -419,8 +419,8 @@ TEST_CASE("lidar_edges on KITTI raw: edge points per frame, and how many have li
     for (const double r : edges.range) far += r > 20 ? 1 : 0;
     MESSAGE("frame " << sequence.frame_ids[f] << ": " << n << " edge points, " << n_straight << " with linearity >= 0.95 (" << far
                      << " of them beyond 20 m)");
-    // Measured: 313-426 edge points a frame, 80-158 of them with linearity >= 0.95 (DESIGN §4
-    // expects 400-470 and ~100).
+    // Measured: 313-426 edge points a frame, 80-158 of them with linearity >= 0.95 (the first
+    // design expected 400-470 and ~100).
     CHECK(n >= 280u);
     CHECK(n <= 480u);
     CHECK(n_straight >= 60u);

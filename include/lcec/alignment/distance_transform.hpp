@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Exact Euclidean distance transforms of binary images and their bilinear sampling
-/// (DESIGN.md §4 "Dense edge alignment").
+/// (ARCHITECTURE.md "Dense edge alignment").
 ///
 /// squared_distance_transform: out(x, y) = min over feature pixels q (non-zero) of
 /// |(x, y) - q|^2, exact (Felzenszwalb & Huttenlocher 2012, two 1D passes, linear time in the

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Dense edge alignment, the coarse stage (DESIGN.md §4 "Dense edge alignment"; not in the
+/// Dense edge alignment, the coarse stage (ARCHITECTURE.md "Dense edge alignment"; not in the
 /// paper): LiDAR depth-discontinuity points of every scene against the distance transforms
 /// of the camera images' Canny edges, searched globally with multiple hypotheses, then
 /// refined by Levenberg–Marquardt with a shrinking truncation.
@@ -53,7 +53,7 @@ namespace detail {
 inline constexpr double kNeutralMaxPx = 64.0;
 
 /// Texture edges (hedges, trees, gravel) fill a plain Canny map and move the cost's minimum
-/// off the truth (DESIGN §7). A 5x5 median before Canny removes much of that texture.
+/// off the truth (ARCHITECTURE.md "Measured choices"). A 5x5 median before Canny removes much of that texture.
 inline CannyOptions alignment_canny_defaults() {
   CannyOptions options;
   options.median_size = 5;
@@ -89,8 +89,8 @@ struct EdgeAlignmentOptions {
   int first_level = 0;
   LidarEdgeOptions lidar = detail::alignment_lidar_edge_defaults();
 
-  // (1) rotation grid. Scored at half resolution with tau = 10 px: with DESIGN's 1/4 and
-  // 40 px, a rotation 10 deg off scored lower than the truth on KITTI-360 (the wide tau lets
+  // (1) rotation grid. Scored at half resolution with tau = 10 px: with the first design's
+  // 1/4 and 40 px, a rotation 10 deg off scored lower than the truth on KITTI-360 (the wide tau lets
   // points far from any true edge count through texture); at tau 10 the best grid rotation
   // was within 2.5 deg of the truth.
   double rotation_range_deg = 10.0;  ///< +- this about each camera axis
@@ -579,7 +579,7 @@ Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& fr
   return T;
 }
 
-/// The whole search of DESIGN §4 (or only the refinement with `global_search = false`) over
+/// The whole search of ARCHITECTURE.md "Dense edge alignment" (or only the refinement with `global_search = false`) over
 /// prepared frames, starting from T_start (the front-facing LiDAR-origin pose or an initial
 /// guess). Never throws for data it cannot align (too few edge points: `reason`); throws
 /// InvalidArgument for bad options or frames whose image size is not the camera's.

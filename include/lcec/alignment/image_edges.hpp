@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Image side of the dense edge alignment (DESIGN.md §4 "Dense edge alignment", §7): Canny
+/// Image side of the dense edge alignment (ARCHITECTURE.md "Dense edge alignment", "Measured choices"): Canny
 /// edges with gradient-orientation bins, and a 2x downsample for the pyramid.
 ///
 /// canny(grey) on a 1-channel float image with values in [0, 1]:
@@ -52,7 +52,7 @@
 
 namespace lcec {
 
-/// Options of canny() (DESIGN §4: Gaussian 5x5 sigma 1.2, Canny 50/150, 8 bins).
+/// Options of canny() (the first design's values: Gaussian 5x5 sigma 1.2, Canny 50/150, 8 bins).
 struct CannyOptions {
   /// Gaussian before Sobel: standard deviation (pixels) and kernel size (odd; 1 = no blur).
   double gaussian_sigma = 1.2;
@@ -62,7 +62,7 @@ struct CannyOptions {
   double low = 50, high = 150;
   /// Use sqrt(gx^2 + gy^2) instead of |gx| + |gy| (addition to the spec; OpenCV's L2gradient).
   bool l2_gradient = false;
-  /// Median filter before the Gaussian: 0 = off, 3 or 5 (DESIGN §7: 5x5 helps against texture).
+  /// Median filter before the Gaussian: 0 = off, 3 or 5 (ARCHITECTURE.md "Measured choices": 5x5 helps against texture).
   int median_size = 0;
   /// Gradient orientation bins modulo 180 deg, in [1, 32] (see the file comment).
   int orientation_bins = 8;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// LiDAR edge points for the dense edge alignment (DESIGN.md §4 "Dense edge alignment", §7):
+/// LiDAR edge points for the dense edge alignment (ARCHITECTURE.md "Dense edge alignment", "Measured choices"):
 /// the foreground points of horizontal depth jumps of one scan, each with its 2D edge
 /// direction and how straight the edge is around it.
 ///
@@ -54,7 +54,7 @@
 
 namespace lcec {
 
-/// Options of lidar_edges(). Aggregate with defaults (DESIGN.md §4, §7); validate() throws
+/// Options of lidar_edges(). Aggregate with defaults (ARCHITECTURE.md "Dense edge alignment", "Measured choices"); validate() throws
 /// InvalidArgument naming the bad field.
 struct LidarEdgeOptions {
   /// The view is the camera enlarged by this many pixels on every side (0..10000).

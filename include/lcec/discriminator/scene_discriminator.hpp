@@ -37,7 +37,7 @@ struct DiscriminatorOptions {
   RenderOptions render{};
   DensifyOptions densify{};
   /// Remove the ground (RANSAC plane) before rendering the depth view, or cars join the
-  /// road through their tyres (DESIGN §7).
+  /// road through their tyres (ARCHITECTURE.md "Measured choices").
   bool remove_ground_for_depth = true;
   GroundOptions ground{};
 

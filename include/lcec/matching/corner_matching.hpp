@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Corner matching of DPCM (DESIGN.md §4, "Corner matching"; paper Eq. 6, supplement
+/// Corner matching of DPCM (ARCHITECTURE.md "Corner matching"; paper Eq. 6, supplement
 /// Eq. 13-14): the cost of pairing a (moved) virtual corner c_hat^V_i with a camera corner
 /// c^C_j, the candidate pairs within a search radius found with one nanoflann k-d tree over
 /// the camera corners, their mutual minima, and the trace of a virtual corner back to the
@@ -45,7 +45,7 @@
 
 namespace lcec {
 
-/// DPCM's two pathways (DESIGN.md §4): LiDAR intensity vs RGB ("textural") and LiDAR
+/// DPCM's two pathways (ARCHITECTURE.md "Corner matching"): LiDAR intensity vs RGB ("textural") and LiDAR
 /// depth vs camera depth ("spatial").
 enum class Pathway { textural, spatial };
 

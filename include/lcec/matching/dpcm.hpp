@@ -46,7 +46,7 @@ namespace lcec {
 /// Corner matching as measured best with the default classical segmenter on KITTI raw
 /// (examples/dpcm_kitti.cpp, frames 0, 8, 16, 24): the neighbour-vertex term H and the patch
 /// term of Eq. (6) only added noise there (at the true view: 17 % correct with the paper's
-/// w = 1, beta_t = 0.5 against 60 % with both off; DESIGN §7 saw the same for the patch
+/// w = 1, beta_t = 0.5 against 60 % with both off; ARCHITECTURE.md "Measured choices" saw the same for the patch
 /// term), and an 8 px radius with tracing within 3 px gave the most correct matches for views
 /// within a few pixels of the truth. With segmenters that give the same objects in both
 /// modalities (e.g. SAM), `CornerMatchOptions{}` is the paper's full cost.
@@ -66,13 +66,13 @@ struct DpcmOptions {
   /// discriminator's 3 px) samples the contours densely: 60 % correct vs 45 % at 3 px.
   CornerOptions corner_extraction{1.5};
   /// Also offer the Shi–Tomasi corners of the camera grey image as textural candidates: with
-  /// classical masks they beat the camera polygon vertices (44 % vs 30 % correct, DESIGN §7).
+  /// classical masks they beat the camera polygon vertices (44 % vs 30 % correct, ARCHITECTURE.md "Measured choices").
   bool shi_tomasi_candidates = true;
   ShiTomasiOptions shi_tomasi{};
   RenderOptions render{};
   DensifyOptions densify{};
   /// Spatial pathway: render the depth views without the ground plane, or cars join the road
-  /// through their tyres (DESIGN §7).
+  /// through their tyres (ARCHITECTURE.md "Measured choices").
   bool remove_ground_for_depth = true;
   GroundOptions ground{};
   /// Views matched in parallel; 0 = hardware concurrency. Results are the same at any count.
@@ -259,7 +259,7 @@ struct VirtualSide {
 /// Renders and segments the virtual view at T_virtual_lidar (same intrinsics as `camera`)
 /// for `pathway`, and traces every polygon vertex of its masks to the LiDAR point behind it
 /// (trace_to_lidar_point inside the vertex's own mask, which keeps the foreground at
-/// silhouettes, DESIGN §7). A vertex with no point cannot give a correspondence, so it is
+/// silhouettes, ARCHITECTURE.md "Measured choices"). A vertex with no point cannot give a correspondence, so it is
 /// dropped here rather than allowed to take a camera corner from one that can. `exclude`
 /// (optional, one entry per point) leaves points out of the rendering (the ground plane).
 template <class Cloud, class Camera, class Segmenter>

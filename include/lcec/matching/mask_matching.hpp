@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Cross-modal mask matching (C3M of MIAS-LCEC; DESIGN.md §4 "Mask matching"): a cost between
+/// Cross-modal mask matching (C3M of MIAS-LCEC; ARCHITECTURE.md "Mask matching"): a cost between
 /// every virtual-image (LiDAR) mask and every camera-image mask from their boxes and pixels,
 /// mutual minima under a rejection threshold, and per matched pair the 4-DoF box similarity
 /// that guides corner matching (Eq. (5), supplement Eq. (11)-(12)).
@@ -45,7 +45,7 @@ struct MaskMatchOptions {
   double w_aspect = 1;        ///< weight of the aspect-ratio term
   double w_overlap = 1;       ///< weight of the pixel-IoU term
   double max_cost = 2.0;      ///< pairs with total > max_cost are rejected (inclusive bound; +inf = off)
-  /// Whether DPCM moves virtual corners by the pair's similarity (DESIGN §7: off with
+  /// Whether DPCM moves virtual corners by the pair's similarity (ARCHITECTURE.md "Measured choices": off with
   /// classical masks, whose boxes are too unstable to trust the scale). Not used here.
   bool move_virtual_corners = false;
   SimilarityOptions similarity{};  ///< scale bounds of the per-pair box similarity

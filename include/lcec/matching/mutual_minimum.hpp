@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Mutual-minimum matching (DESIGN.md §4, "Corner matching"): keep (i, j) only when its cost
+/// Mutual-minimum matching (ARCHITECTURE.md "Corner matching"): keep (i, j) only when its cost
 /// is the minimum of row i **and** of column j, and under a cost bound.
 ///
 /// Three entry points share one rule:
@@ -145,7 +145,7 @@ std::vector<MatchPair> mutual_minima(const Eigen::MatrixBase<Derived>& cost,
 
 /// Sparse mutual minima: `candidates` are (row, col, cost) in any order of an n_rows x n_cols
 /// matrix whose missing entries are +inf; same rule as the dense overload. A (row, col) given
-/// twice counts with its lower cost. O(#candidates + n_rows + n_cols).
+/// twice counts with its lower cost. O(n_candidates + n_rows + n_cols).
 /// Throws lcec::InvalidArgument when n_rows or n_cols is negative, a candidate index is out of
 /// range, or max_cost is NaN.
 inline std::vector<MatchPair> mutual_minima(const std::vector<MatchPair>& candidates, int n_rows, int n_cols,
@@ -190,8 +190,8 @@ inline double point_distance(const Eigen::Vector2f& p, const Eigen::Vector2f& q)
 /// Implementation: a uniform grid over `b` of cell size slightly above `radius`, so every pair
 /// within the radius lies in the 3 x 3 cells around a query even after rounding; one pass over
 /// `a` offers every candidate to both the row and the column winners. Cells are counted in a
-/// dense array when the grid is small (O(#a + #b + #candidates)), else looked up in `b` sorted
-/// by 64-bit cell key (O(log #b) per query); coordinates far apart (e.g. ±1e6 with a tiny
+/// dense array when the grid is small (O(|a| + |b| + n_candidates)), else looked up in `b` sorted
+/// by 64-bit cell key (O(log |b|) per query); coordinates far apart (e.g. ±1e6 with a tiny
 /// radius) coarsen the cells so that cell indices stay below 2^30 and exact in double.
 /// Throws lcec::InvalidArgument when radius <= 0 or NaN.
 inline std::vector<MatchPair> mutual_nearest_within(const std::vector<Eigen::Vector2f>& a,

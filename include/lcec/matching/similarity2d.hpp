@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// The 4-DoF 2D similarity `p -> s R p + t` that maps a matched virtual-image (LiDAR) mask
-/// onto its camera-image mask (paper Eq. (LscLaw_final) and Eq. (correction); DESIGN.md §4
+/// onto its camera-image mask (paper Eq. (LscLaw_final) and Eq. (correction); ARCHITECTURE.md
 /// "Mask matching"), and its least-squares estimate from point pairs or from two boxes.
 ///
 /// Units are pixels, points are image coordinates (x right, y down); `angle` is in radians

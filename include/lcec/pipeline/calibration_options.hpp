@@ -1,7 +1,8 @@
 #pragma once
-// Options of the whole calibration (DESIGN §1): one nested block per stage, each with the
-// stage's own defaults (the paper's values where the paper gives them, measured values where
-// the classical segmenter needs others; the stage headers say which).
+/// \file
+/// Options of the whole calibration (ARCHITECTURE.md "Data flow"): one nested block per stage, each with the
+/// stage's own defaults (the paper's values where the paper gives them, measured values where
+/// the classical segmenter needs others; the stage headers say which).
 
 #include <cmath>
 #include <optional>
@@ -18,7 +19,7 @@
 namespace lcec {
 
 /// What registers the scans before the sparse stage. With a classical segmenter the sparse
-/// stage only confirms the view it is given (DESIGN §7), so the coarse dense stage is what
+/// stage only confirms the view it is given (ARCHITECTURE.md "Measured choices"), so the coarse dense stage is what
 /// makes a calibration without a good initial guess possible.
 enum class CoarseStage {
   global_search,  ///< the edge alignment's grids around the start, then its LM refinement

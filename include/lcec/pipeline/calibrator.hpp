@@ -1,8 +1,9 @@
 #pragma once
-// The whole calibration (DESIGN §1): per scene the discriminator (feature densities, view
-// counts), the coarse dense edge alignment over all scenes, then rounds of DPCM at views
-// placed around the current estimate and the multi-view / multi-scene PnP with the joint
-// refinement of Eq. (10).
+/// \file
+/// The whole calibration (ARCHITECTURE.md "Data flow"): per scene the discriminator (feature densities, view
+/// counts), the coarse dense edge alignment over all scenes, then rounds of DPCM at views
+/// placed around the current estimate and the multi-view / multi-scene PnP with the joint
+/// refinement of Eq. (10).
 
 #include <Eigen/Core>
 #include <chrono>

@@ -1,11 +1,12 @@
 #pragma once
-// Online miscalibration monitor (issue 13; after Levinson & Thrun, RSS 2013, who detect a
-// drifted extrinsic from the edge objective): per frame, the dense edge alignment of that
-// frame alone is refined from the current extrinsic, and where it goes is the frame's
-// evidence. A calibrated rig's frames scatter about zero (each frame's edge minimum has its
-// own bias); a drifted one's point back towards the truth, consistently. The decision is a
-// test on the mean offset over the last `window` frames: it must be both large (the practical
-// thresholds) and significant against the frames' own scatter (z standard errors).
+/// \file
+/// Online miscalibration monitor (issue 13; after Levinson & Thrun, RSS 2013, who detect a
+/// drifted extrinsic from the edge objective): per frame, the dense edge alignment of that
+/// frame alone is refined from the current extrinsic, and where it goes is the frame's
+/// evidence. A calibrated rig's frames scatter about zero (each frame's edge minimum has its
+/// own bias); a drifted one's point back towards the truth, consistently. The decision is a
+/// test on the mean offset over the last `window` frames: it must be both large (the practical
+/// thresholds) and significant against the frames' own scatter (z standard errors).
 
 #include <Eigen/Core>
 #include <algorithm>

@@ -1,8 +1,9 @@
 #pragma once
-// The mounting prior (DESIGN §8): where the camera is believed to sit and how far from
-// there the truth may be. Every search range of the coarse stage follows from it, centred on
-// the prior's own camera centre (not the cloud's origin), so a rig whose cloud is in a
-// vehicle frame, or whose camera looks sideways, is searched where its camera is.
+/// \file
+/// The mounting prior (ARCHITECTURE.md "The mounting prior"): where the camera is believed to sit and how far from
+/// there the truth may be. Every search range of the coarse stage follows from it, centred on
+/// the prior's own camera centre (not the cloud's origin), so a rig whose cloud is in a
+/// vehicle frame, or whose camera looks sideways, is searched where its camera is.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,13 +1,14 @@
 #pragma once
-// The truth-free verdict on a calibration (issue 13): independent estimates of the same
-// extrinsic — one multi-view PnP per scene (DPCM's correspondences, Eq. 7) and one dense
-// edge alignment per scene — are compared with the joint result. Their spread about it gives
-// a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
-// cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
-// outliers nor the edge objective's bias); the joint edge alignment restarted from the
-// result says whether the dense and the sparse evidence agree, and the same alignment with the
-// focal lengths scaled a little either way whether the intrinsics fit (a wrong focal length
-// biases every scene alike, which no spread shows).
+/// \file
+/// The truth-free verdict on a calibration (issue 13): independent estimates of the same
+/// extrinsic — one multi-view PnP per scene (DPCM's correspondences, Eq. 7) and one dense
+/// edge alignment per scene — are compared with the joint result. Their spread about it gives
+/// a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
+/// cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
+/// outliers nor the edge objective's bias); the joint edge alignment restarted from the
+/// result says whether the dense and the sparse evidence agree, and the same alignment with the
+/// focal lengths scaled a little either way whether the intrinsics fit (a wrong focal length
+/// biases every scene alike, which no spread shows).
 
 #include <Eigen/Core>
 #include <algorithm>

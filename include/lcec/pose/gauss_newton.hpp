@@ -12,21 +12,21 @@
 ///
 /// Term contract. A term is a copyable type with
 ///
-///   // Adds its robust IRLS normal equations at T to the accumulators (never resets them):
-///   //   JtWJ += sum_i w_i J_i^T J_i,  JtWr += sum_i w_i J_i^T r_i  (J_i = d r_i / d delta),
-///   //   cost += sum_i rho_i(|r_i|),   count += number of scalar residuals (rows of J) used.
-///   // w_i = rho_i'(|r_i|) / |r_i|, so JtWr is the gradient of the cost. Only the upper
-///   // triangle of JtWJ is read; a term may leave its lower triangle untouched.
-///   template <class S> void accumulate(const Isometry3<S>& T, Eigen::Matrix<S,6,6>& JtWJ,
-///                                      Eigen::Matrix<S,6,1>& JtWr, S& cost, int& count) const;
-///   // The same robust cost at T, without derivatives (used to test trial steps cheaply):
-///   template <class S> S cost(const Isometry3<S>& T) const;
+///     // Adds its robust IRLS normal equations at T to the accumulators (never resets them):
+///     //   JtWJ += sum_i w_i J_i^T J_i,  JtWr += sum_i w_i J_i^T r_i  (J_i = d r_i / d delta),
+///     //   cost += sum_i rho_i(|r_i|),   count += number of scalar residuals (rows of J) used.
+///     // w_i = rho_i'(|r_i|) / |r_i|, so JtWr is the gradient of the cost. Only the upper
+///     // triangle of JtWJ is read; a term may leave its lower triangle untouched.
+///     template <class S> void accumulate(const Isometry3<S>& T, Eigen::Matrix<S,6,6>& JtWJ,
+///                                        Eigen::Matrix<S,6,1>& JtWr, S& cost, int& count) const;
+///     // The same robust cost at T, without derivatives (used to test trial steps cheaply):
+///     template <class S> S cost(const Isometry3<S>& T) const;
 ///
 /// and optionally
 ///
-///   // sum_i w_i |r_i|^2 at T, for the residual variance of the covariance. Without it the
-///   // solver uses 2 cost(T), which is the same thing for plain least squares.
-///   template <class S> S weighted_squared_error(const Isometry3<S>& T) const;
+///     // sum_i w_i |r_i|^2 at T, for the residual variance of the covariance. Without it the
+///     // solver uses 2 cost(T), which is the same thing for plain least squares.
+///     template <class S> S weighted_squared_error(const Isometry3<S>& T) const;
 ///
 /// refine_pose() accepts a term, a std::vector of terms, a std::tuple of terms, a
 /// std::reference_wrapper to any of these, or a SumOfTerms, nested freely; they are summed

@@ -6,8 +6,8 @@
 ///
 /// Loss contract. A loss is a copyable struct with
 ///
-///   template <class S> S rho(S eps) const;     // cost of a residual norm eps >= 0 (pixels)
-///   template <class S> S weight(S eps) const;  // IRLS weight rho'(eps) / eps, finite at 0
+///     template <class S> S rho(S eps) const;     // cost of a residual norm eps >= 0 (pixels)
+///     template <class S> S weight(S eps) const;  // IRLS weight rho'(eps) / eps, finite at 0
 ///
 /// With an IRLS weight w = rho'(eps)/eps, the gradient of sum_j rho(|r_j|) is
 /// sum_j w_j J_j^T r_j, so a Gauss-Newton step on the weighted normal equations J^T W J,
@@ -19,7 +19,7 @@
 ///
 /// Optional fast path, used by the solvers' inner loops when present:
 ///
-///   template <class S> void from_squared_norm(S eps2, S& rho, S& weight) const;
+///     template <class S> void from_squared_norm(S eps2, S& rho, S& weight) const;
 ///
 /// rho and weight at once from eps2 = eps^2, which saves the square root of the norm
 /// (SquaredLoss and CauchyLoss need none at all) and lets shared subexpressions be computed
@@ -144,7 +144,7 @@ struct CauchyLoss {
 /// H (pixels) sets where G saturates: G reaches half its bound (e - K_j) at eps = H, and
 /// beyond a few H a correspondence's influence rho'(eps) ~ H / eps^2 is negligible. The
 /// paper gives no value. The default of 10 px sits above the few-pixel error of a
-/// registered correspondence (DESIGN §4: the coarse stage brings the estimate within a few
+/// registered correspondence (ARCHITECTURE.md "Data flow": the coarse stage brings the estimate within a few
 /// px) and well below the tens to hundreds of pixels of a wrong match, so good matches are
 /// in G's steep part and wrong ones in its flat part.
 struct DepthWeightedLoss {

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Densification of a virtual view for segmentation (DESIGN.md §7). A separate step: it
+/// Densification of a virtual view for segmentation (ARCHITECTURE.md "Measured choices"). A separate step: it
 /// reads a VirtualView and returns new images, the view (and its index map) is never changed.
 ///
 /// densify_depth: down each column, between two vertically adjacent valid pixels (index >= 0)

@@ -5,7 +5,7 @@
 /// (LiDAR frame, z up), then least-squares refits (centroid + smallest principal axis of the
 /// inliers) until the inlier set stops changing (at most refit_iterations). Used to remove the
 /// ground before rendering the depth view (Renderer::render with an exclude mask), so that
-/// cars do not join the road through their tyres (DESIGN.md §7).
+/// cars do not join the road through their tyres (ARCHITECTURE.md "Measured choices").
 ///
 /// Plane: normal . p + offset = 0, |normal| = 1, normal.z >= 0 (pointing up). Inlier:
 /// |normal . p + offset| <= distance. All arithmetic in double.

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// LiDAR edge points from a virtual view (DESIGN.md §4 "Dense edge alignment").
+/// LiDAR edge points from a virtual view (ARCHITECTURE.md "Dense edge alignment").
 ///
 /// On the (optionally densified) depth image, every pair of horizontally consecutive filled
 /// pixels (x0, y), (x1, y) — at most `max_horizontal_gap_px` empty pixels between them, since a
@@ -35,7 +35,7 @@ struct EdgeOptions {
   /// Absolute lower bound of the jump threshold, metres.
   double min_jump = 0.3;
   /// Largest run of empty pixels between two filled pixels of a row that are still compared.
-  /// On KITTI's front view, 0 finds ~110 edge points a frame, 2 the ~300-400 of DESIGN §4.
+  /// On KITTI's front view, 0 finds ~110 edge points a frame, 2 the ~300-400 the edge alignment was designed for.
   /// -1 (the default) sets it from the view: 1.5 times the median run of empty pixels
   /// between consecutive points of a row in the index map, at least 2 — a 32-beam scan seen
   /// with fx = 1266 (nuScenes) has its points ~7 px apart, and a fixed 2 px finds nothing.

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// Virtual camera: renders a LiDAR cloud into a LiDAR intensity projection (LIP), a LiDAR
-/// depth projection (LDP), a metric depth image and an index map (DESIGN.md §4 "Projection").
+/// depth projection (LDP), a metric depth image and an index map (ARCHITECTURE.md "Projection").
 ///
 /// Rules, written once:
 ///  - p_virtual = T_virtual_lidar * p_lidar (metres; camera frame x right, y down, z forward).

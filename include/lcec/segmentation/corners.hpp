@@ -2,7 +2,7 @@
 /// \file
 /// Corner points: polygon vertices of a mask's outer contour (Douglas–Peucker) with their
 /// neighbour vertices (for DPCM's structural term), and Shi–Tomasi corners of a grey image
-/// (the camera-side candidates the classical prototype preferred, DESIGN.md §7).
+/// (the camera-side candidates the classical prototype preferred, ARCHITECTURE.md "Measured choices").
 ///
 /// Coordinates: image pixels, x right, y down, pixel (x, y) centred at (x, y).
 
@@ -27,7 +27,7 @@ namespace lcec {
 
 /// Simplification tolerance of `polygon_corners`.
 struct PolygonOptions {
-  /// Largest distance (px) a dropped contour point may lie from the polygon. DESIGN.md §7:
+  /// Largest distance (px) a dropped contour point may lie from the polygon. ARCHITECTURE.md "Measured choices":
   /// 3 px worked best with classical masks.
   double tolerance_px = 3.0;
   /// When > 0 it replaces `tolerance_px`: tolerance = relative_tolerance * perimeter(contour)
@@ -143,7 +143,7 @@ inline std::vector<Eigen::Vector2i> polygon_corners(const std::vector<Eigen::Vec
 
 /// Options of `mask_corners`.
 struct CornerOptions {
-  double tolerance_px = 3.0;        ///< Douglas–Peucker tolerance, px (DESIGN.md §7)
+  double tolerance_px = 3.0;        ///< Douglas–Peucker tolerance, px (ARCHITECTURE.md "Measured choices")
   double relative_tolerance = 0.0;  ///< when > 0, replaces tolerance_px (fraction of the perimeter)
   int K = 2;                        ///< neighbour vertices on *each* side (2K in all)
   int min_vertices = 3;             ///< polygons with fewer vertices (points, lines) give no corners

@@ -265,7 +265,7 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   return labels;
 }
 
-/// Options of GraphSegmenter: a Felzenszwalb scale per image kind (DESIGN §7: ~300 on RGB,
+/// Options of GraphSegmenter: a Felzenszwalb scale per image kind (ARCHITECTURE.md "Measured choices": ~300 on RGB,
 /// ~200 on LiDAR [LIP, inverse depth]), shared sigma and min_size, and the mask area filter.
 struct GraphSegmenterOptions {
   double scale_camera_rgb = 300.0;   ///< k for ImageKind::camera_rgb
