@@ -9,6 +9,7 @@ endfunction()
 
 lcec_add_example(lcec_pose_stage pose_stage.cpp lcec::lcec)
 lcec_add_example(lcec_custom_segmenter custom_segmenter.cpp lcec::compiled)
+lcec_add_example(lcec_pointcloud2 pointcloud2.cpp lcec::compiled)
 if(LCEC_WITH_IO)
   lcec_add_example(lcec_kitti_overlay kitti_overlay.cpp lcec::io)
   lcec_add_example(lcec_render_views render_views.cpp lcec::io)

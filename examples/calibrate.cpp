@@ -65,7 +65,15 @@ Sources (at most one; none = the built-in synthetic street sequence):
   --pcd FILE --image FILE --intrinsics JSON [--extrinsics JSON]
                               one OpenCalib frame; the extrinsics, when given, are the
                               ground truth of the error report
-  --frames a:b[:step] selects from the sorted frame list as Python does: half-open [a, b),
+  --sequence LIST --intrinsics FILE [--extrinsics JSON] [--frames a:b[:step]]
+                              your own frames: LIST has one "cloud image" pair per line
+                              (# comments; paths relative to LIST's folder) or is JSON,
+                              [{"cloud": ..., "image": ...}, ...]; clouds .pcd or .bin
+                              (KITTI x y z intensity float32), *.pcd.bin nuScenes; points
+                              with a non-finite coordinate are dropped (the count is
+                              printed). FILE: OpenCalib JSON, a ROS camera_info YAML, or
+                              plain text "fx 0 cx 0 fy cy 0 0 1 [k1 k2 p1 p2 [k3]]"
+  --frames a:b[:step] selects from the sorted frame list (--sequence: the list's order) as Python does: half-open [a, b),
   a or b may be left out (0, the end), step >= 1 (default 1); all frames when absent.
   The KITTI sets have ground truth (their calibration files).
 
@@ -129,11 +137,11 @@ struct FrameSlice {
 };
 
 struct Args {
-  std::string source = "synthetic";  // synthetic, kitti-raw, kitti360, kitti-object, pcd
+  std::string source = "synthetic";  // synthetic, kitti-raw, kitti360, kitti-object, pcd, nuscenes, sequence
   std::string source_dir;            // the folder of a KITTI source
   std::optional<FrameSlice> frames;
   std::vector<std::string> ids;
-  std::string pcd, image, intrinsics, extrinsics;
+  std::string pcd, image, intrinsics, extrinsics, sequence;
   std::string nuscenes, nuscenes_camera = "CAM_FRONT";  // calibration.json (or its folder), channel
   std::string rig = "kitti";
   int scenes = 10, beams = 64;
@@ -235,7 +243,7 @@ Args parse_args(int argc, char** argv) {
   std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
   const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
-                                           "--extrinsics", "--nuscenes", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
+                                           "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
                                            "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
@@ -259,7 +267,7 @@ Args parse_args(int argc, char** argv) {
   const auto has = [&](const char* flag) { return given.count(flag) > 0; };
 
   std::vector<std::string> sources;
-  for (const char* flag : {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--nuscenes"}) {
+  for (const char* flag : {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--nuscenes", "--sequence"}) {
     if (has(flag)) sources.push_back(flag);
   }
   if (sources.size() > 1) throw UsageError("two sources: " + sources[0] + " and " + sources[1] + "; give one");
@@ -267,9 +275,10 @@ Args parse_args(int argc, char** argv) {
   const auto only_with = [&](const char* flag, const std::vector<std::string>& allowed, const std::string& what) {
     if (has(flag) && !is_one_of(args.source, allowed)) throw UsageError(std::string(flag) + " applies only to " + what);
   };
-  only_with("--frames", {"kitti-raw", "kitti360"}, "--kitti-raw and --kitti360");
+  only_with("--frames", {"kitti-raw", "kitti360", "sequence"}, "--kitti-raw, --kitti360 and --sequence");
   only_with("--ids", {"kitti-object"}, "--kitti-object");
-  for (const char* flag : {"--image", "--intrinsics", "--extrinsics"}) only_with(flag, {"pcd"}, "--pcd");
+  only_with("--image", {"pcd"}, "--pcd");
+  for (const char* flag : {"--intrinsics", "--extrinsics"}) only_with(flag, {"pcd", "sequence"}, "--pcd and --sequence");
   for (const char* flag : {"--scenes", "--beams", "--rig"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
   only_with("--camera", {"nuscenes"}, "--nuscenes");
   if (has("--nuscenes")) {
@@ -299,6 +308,12 @@ Args parse_args(int argc, char** argv) {
     args.intrinsics = given["--intrinsics"];
     if (has("--extrinsics")) args.extrinsics = given["--extrinsics"];
   }
+  if (args.source == "sequence") {
+    if (!has("--intrinsics")) throw UsageError("--sequence needs --intrinsics");
+    args.sequence = given["--sequence"];
+    args.intrinsics = given["--intrinsics"];
+    if (has("--extrinsics")) args.extrinsics = given["--extrinsics"];
+  }
   if (has("--scenes")) args.scenes = static_cast<int>(parse_integer("--scenes", given["--scenes"], 1, 1000));
   if (has("--beams")) {
     args.beams = static_cast<int>(parse_integer("--beams", given["--beams"], 16, 64));
@@ -314,8 +329,8 @@ Args parse_args(int argc, char** argv) {
     if (v.size() != 2 || v[0] < 0 || v[1] < 0) {
       throw UsageError("--initial-error: expected two numbers >= 0, \"deg m\", got '" + given["--initial-error"] + "'");
     }
-    if (args.source == "pcd" && args.extrinsics.empty()) {
-      throw UsageError("--initial-error needs ground truth: give --extrinsics with --pcd");
+    if ((args.source == "pcd" || args.source == "sequence") && args.extrinsics.empty()) {
+      throw UsageError("--initial-error needs ground truth: give --extrinsics with --" + args.source);
     }
     args.initial_error = std::make_pair(v[0], v[1]);
   }
@@ -478,6 +493,45 @@ Source pcd_source(const Args& args) {
   return source;
 }
 
+/// A cloud file by its name: *.pcd, *.pcd.bin (nuScenes, 5 floats a point), *.bin (KITTI
+/// Velodyne, 4 floats).
+std::vector<lcec::PointXYZI> read_cloud_file(const std::string& path) {
+  const std::string name = fs::path(path).filename().string();
+  const auto ends_with = [&](const std::string& suffix) {
+    return name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (ends_with(".pcd")) return lcec::read_pcd(path);
+  if (ends_with(".pcd.bin")) return lcec::read_nuscenes_bin(path);
+  if (ends_with(".bin")) return lcec::read_velodyne_bin(path);
+  throw lcec::FormatError("'" + path + "': a cloud must be .pcd, .bin (KITTI x y z intensity) or .pcd.bin (nuScenes)");
+}
+
+Source sequence_source(const Args& args) {
+  const std::vector<lcec::SequenceEntry> list = lcec::read_sequence_list(args.sequence);
+  const std::vector<std::size_t> selected = select_frames(list.size(), args.frames, args.sequence);
+  Source source;
+  source.description = "sequence '" + args.sequence + "', " + std::to_string(selected.size()) + " of " + std::to_string(list.size()) + " frames";
+  // The image decides the size (the intrinsics file may not state one).
+  const lcec::ImageInfo info = lcec::read_image_info(list[selected[0]].image);
+  source.camera = lcec::read_camera_intrinsics(args.intrinsics, info.width, info.height);
+  if (!args.extrinsics.empty()) source.truth = lcec::read_opencalib_extrinsics(args.extrinsics);
+  for (const std::size_t i : selected) source.names.push_back(fs::path(list[i].cloud).stem().string());
+  source.read = [list, selected](std::size_t k) {
+    const lcec::SequenceEntry& entry = list[selected[k]];
+    Frame frame{fs::path(entry.cloud).stem().string(), read_cloud_file(entry.cloud), lcec::read_image_rgb(entry.image)};
+    // Organised clouds mark missing returns with NaN; the Calibrator refuses those points.
+    if (const std::size_t dropped = lcec::drop_non_finite_points(frame.cloud)) {
+      std::cerr << "[read] " << entry.cloud << ": dropped " << dropped << " points with a non-finite coordinate\n";
+    }
+    return frame;
+  };
+  source.input_folders.push_back(fs::path(args.sequence).parent_path().empty() ? fs::path(".") : fs::path(args.sequence).parent_path());
+  for (const lcec::SequenceEntry& entry : list) {
+    for (const std::string& f : {entry.cloud, entry.image}) source.input_folders.push_back(fs::path(f).parent_path());
+  }
+  return source;
+}
+
 /// Heading (deg, about LiDAR z from LiDAR +x) of each nuScenes camera's nominal mounting: the
 /// car's forward axis is LIDAR_TOP's +y, the side cameras are turned 55 and 110 deg from it.
 std::optional<double> nuscenes_heading_deg(const std::string& channel) {
@@ -548,6 +602,7 @@ Source open_source(const Args& args) {
   if (args.source == "kitti-object") return kitti_object_source(args);
   if (args.source == "pcd") return pcd_source(args);
   if (args.source == "nuscenes") return nuscenes_source(args);
+  if (args.source == "sequence") return sequence_source(args);
   return synthetic_source(args, args.quiet);
 }
 

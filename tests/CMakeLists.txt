@@ -62,7 +62,7 @@ lcec_add_test(test_quality lcec::lcec)
 if(LCEC_WITH_IO)
   lcec_add_test(test_projection_kitti lcec::io)
   lcec_add_test(test_lidar_edges lcec::io)
-  foreach(name test_io_kitti test_io_lidar_bin test_io_pcd test_io_json test_io_image test_overlay)
+  foreach(name test_io_kitti test_io_lidar_bin test_io_pcd test_io_json test_io_image test_io_sequence test_overlay)
     lcec_add_test(${name} lcec::io)
   endforeach()
 endif()
@@ -111,4 +111,16 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   lcec_add_cli_test(cli_bad_rig 2 "--rig: must be kitti, vehicle or side" --rig boat)
   lcec_add_cli_test(cli_camera_without_nuscenes 2 "--camera applies only to --nuscenes" --camera CAM_FRONT)
   lcec_add_cli_test(cli_missing_nuscenes 1 "/nonexistent" --nuscenes /nonexistent)
+  lcec_add_cli_test(cli_sequence_needs_intrinsics 2 "--sequence needs --intrinsics" --sequence list.txt)
+  lcec_add_cli_test(cli_sequence_missing_list 1 "sequence list '/nonexistent/list.txt': cannot open" --sequence /nonexistent/list.txt
+                    --intrinsics /nonexistent/camera.yaml)
+  # Your own frames: the PJLab frame through a --sequence list (written here, since the data's
+  # folder is the machine's), read with the monitor at its ground truth (one frame: no decision yet).
+  set(pjlab ${PROJECT_SOURCE_DIR}/../shared/data/pjlab_opencalib/scene_auto)
+  if(EXISTS ${pjlab}/calib.pcd)
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt "# cloud image\n${pjlab}/calib.pcd ${pjlab}/calib.png\n")
+    lcec_add_cli_test(cli_sequence_pjlab 3 "frame 0 \\(calib\\): offset .*check: not_enough_evidence after 1 frames" --check --quiet
+                      --sequence ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt --intrinsics ${pjlab}/center_camera-intrinsic.json
+                      --extrinsics ${pjlab}/top_center_lidar-to-center_camera-extrinsic.json --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence_out)
+  endif()
 endif()

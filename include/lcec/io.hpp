@@ -4,6 +4,7 @@
 /// Needs the lcec::io target (links Debian's libstb).
 
 #include "lcec/io/calibration.hpp"
+#include "lcec/io/camera_info.hpp"
 #include "lcec/io/image_io.hpp"
 #include "lcec/io/kitti.hpp"
 #include "lcec/io/lidar_bin.hpp"
@@ -11,3 +12,4 @@
 #include "lcec/io/opencalib.hpp"
 #include "lcec/io/overlay.hpp"
 #include "lcec/io/pcd.hpp"
+#include "lcec/io/sequence.hpp"
