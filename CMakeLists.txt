@@ -118,3 +118,6 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/lcecConfigVersion.c
                                  ARCH_INDEPENDENT)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/lcecConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/lcecConfigVersion.cmake
               cmake/FindStb.cmake DESTINATION ${lcec_cmake_dir})
+configure_file(cmake/lcec.pc.in ${CMAKE_CURRENT_BINARY_DIR}/lcec.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/lcec.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+install(FILES LICENSE README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
