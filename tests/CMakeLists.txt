@@ -47,11 +47,13 @@ lcec_add_test(test_sim lcec::lcec)
 # The Calibrator comes ready-made from lcec::compiled (instantiating it costs a TU over a
 # minute); its KITTI case joins the same executable when lcec::io is there.
 if(LCEC_WITH_IO)
-  # Its KITTI case is a ctest entry of its own, so that ctest -j runs the two in parallel.
-  lcec_add_test(test_calibrator lcec::io --test-case-exclude=*KITTI*)
+  # Its KITTI and float cases are ctest entries of their own, so that ctest -j runs them in
+  # parallel with the rest.
+  lcec_add_test(test_calibrator lcec::io --test-case-exclude=*KITTI*,*float*)
   target_link_libraries(test_calibrator PRIVATE lcec::compiled)
   target_compile_definitions(test_calibrator PRIVATE LCEC_TEST_HAVE_IO=1)
   add_test(NAME test_calibrator_kitti COMMAND test_calibrator --test-case=*KITTI*)
+  add_test(NAME test_calibrator_float COMMAND test_calibrator --test-case=*float*)
 else()
   lcec_add_test(test_calibrator lcec::lcec)
   target_link_libraries(test_calibrator PRIVATE lcec::compiled)
