@@ -23,7 +23,7 @@ if(NOT TARGET Eigen3::Eigen)
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)  # reshaped(), Eigen 3.4's
 endif()
 if(NOT TARGET nanoflann::nanoflann)
-  find_package(nanoflann 1.4 REQUIRED)  # 1.4 to 1.7: corner_matching.hpp switches on NANOFLANN_VERSION
+  find_package(nanoflann 1.4 REQUIRED)  # 1.4 to 1.7: lcec/detail/nanoflann_compat.hpp switches on NANOFLANN_VERSION
 endif()
 find_package(Threads REQUIRED)  # stages run scenes and views on std::thread
 

@@ -7,7 +7,10 @@
 /// axis, plus 0.2 n random corners, shuffled; gate 10 px; n = 500, 2000, 5000; seed 0.
 /// Times: std::chrono::steady_clock around the call alone, median over the repeats after one warm-up, single thread.
 /// Columns: "brute" = build the full distance matrix + dense mutual_minima; "stored" = dense
-/// mutual_minima on a prebuilt matrix; "grid" = mutual_nearest_within; ratio = brute / grid.
+/// mutual_minima on a prebuilt matrix; "k-d tree" = the nanoflann peer of the grid (build a
+/// tree over b, one radius search per a, sparse mutual_minima on the candidates); "grid" =
+/// mutual_nearest_within; ratios = brute / grid and k-d tree / grid (the grid is kept over
+/// nanoflann only while that ratio is above 1).
 /// Quality: number of matches, and whether both results are identical (pairs and costs).
 ///
 /// Second section: DPCM corner matching (Eq. 6 cost + mutual minima, lcec/matching/corner_matching.hpp),
@@ -31,6 +34,7 @@
 
 #include "lcec/core/image.hpp"
 #include "lcec/core/random.hpp"
+#include "lcec/detail/nanoflann_compat.hpp"
 #include "lcec/matching/corner_matching.hpp"
 #include "lcec/matching/mutual_minimum.hpp"
 
@@ -52,6 +56,37 @@ Eigen::MatrixXd distance_matrix(const Points& a, const Points& b) {
 
 std::vector<lcec::MatchPair> brute_force(const Points& a, const Points& b, float radius) {
   return lcec::mutual_minima(distance_matrix(a, b), static_cast<double>(radius));
+}
+
+/// nanoflann dataset adaptor over 2-D float points.
+struct PointCloud2f {
+  const Points* points;
+  std::size_t kdtree_get_point_count() const { return points->size(); }
+  float kdtree_get_pt(std::size_t idx, std::size_t dim) const { return (*points)[idx][static_cast<Eigen::Index>(dim)]; }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+
+/// The k-d tree peer of mutual_nearest_within: the candidates within the radius from one
+/// nanoflann tree over b (built per call, as the grid is), then the same mutual-minimum rule.
+std::vector<lcec::MatchPair> kd_tree(const Points& a, const Points& b, float radius) {
+  const PointCloud2f cloud{&b};
+  const lcec::detail::KdTree2f<PointCloud2f> tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  // Squared radius, widened past float rounding; the exact distance test below decides.
+  const double gather = static_cast<double>(radius) * static_cast<double>(radius) * (1.0 + 1e-4);
+  const auto params = lcec::detail::unsorted_radius_search();
+  lcec::detail::RadiusHits found;
+  std::vector<lcec::MatchPair> candidates;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    tree.radiusSearch(a[i].data(), gather, found, params);
+    for (const auto& hit : found) {
+      const double d = lcec::detail::point_distance(a[i], b[hit.first]);
+      if (d <= static_cast<double>(radius)) candidates.push_back({static_cast<int>(i), static_cast<int>(hit.first), d});
+    }
+  }
+  return lcec::mutual_minima(candidates, static_cast<int>(a.size()), static_cast<int>(b.size()), static_cast<double>(radius));
 }
 
 bool same(const std::vector<lcec::MatchPair>& x, const std::vector<lcec::MatchPair>& y) {
@@ -126,8 +161,8 @@ int main() {
   constexpr double kWidth = 1242.0, kHeight = 375.0;
   std::printf("bench_matching: mutual nearest neighbours, %gx%g image, b = a + U[-1,1) px + 20%% random, gate %g px\n",
               kWidth, kHeight, static_cast<double>(kGate));
-  std::printf("%6s %6s | %11s %11s %11s | %8s %8s %6s | %7s\n", "n_a", "n_b", "brute [ms]", "stored [ms]", "grid [ms]", "matches", "(brute)",
-              "equal", "ratio");
+  std::printf("%6s %6s | %11s %11s %13s %11s | %8s %8s %6s | %7s %9s\n", "n_a", "n_b", "brute [ms]", "stored [ms]", "k-d tree [ms]",
+              "grid [ms]", "matches", "(brute)", "equal", "ratio", "tree/grid");
   bool all_equal = true;
   for (const int n : {500, 2000, 5000}) {
     lcec::Random rng(0);
@@ -147,11 +182,13 @@ int main() {
     std::vector<lcec::MatchPair> from_stored;
     const double t_stored =
         median_ms(slow_repeats, [&] { from_stored = lcec::mutual_minima(stored, static_cast<double>(kGate)); });
+    std::vector<lcec::MatchPair> from_tree;
+    const double t_tree = median_ms(201, [&] { from_tree = kd_tree(a, b, kGate); });
     const double t_fast = median_ms(201, [&] { fast = lcec::mutual_nearest_within(a, b, kGate); });
-    const bool equal = same(slow, fast) && same(from_stored, fast);
+    const bool equal = same(slow, fast) && same(from_stored, fast) && same(from_tree, fast);
     all_equal = all_equal && equal;
-    std::printf("%6d %6zu | %11.3f %11.3f %11.3f | %8zu %8zu %6s | %6.1fx\n", n, b.size(), t_slow, t_stored, t_fast, fast.size(),
-                slow.size(), equal ? "yes" : "NO", t_slow / t_fast);
+    std::printf("%6d %6zu | %11.3f %11.3f %13.3f %11.3f | %8zu %8zu %6s | %6.1fx %8.1fx\n", n, b.size(), t_slow, t_stored, t_tree, t_fast,
+                fast.size(), slow.size(), equal ? "yes" : "NO", t_slow / t_fast, t_tree / t_fast);
   }
   std::printf("goal: grid <= 0.6 ms at 2000 x 2400 (issue: stored matrix 6.6 ms, nanoflann 0.6 ms, grid 0.2 ms)\n");
   const bool corners_equal = bench_corner_matching();

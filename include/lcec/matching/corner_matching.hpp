@@ -25,8 +25,6 @@
 /// Coordinates: image pixels, x right, y down, pixel (x, y) centred at (x, y).
 
 #include <Eigen/Core>
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -38,6 +36,7 @@
 
 #include "lcec/core/error.hpp"
 #include "lcec/core/image.hpp"
+#include "lcec/detail/nanoflann_compat.hpp"
 #include "lcec/matching/mutual_minimum.hpp"
 #include "lcec/segmentation/corners.hpp"
 #include "lcec/segmentation/mask.hpp"
@@ -339,23 +338,16 @@ inline std::vector<MatchPair> corner_candidates(const std::vector<CornerFeature>
   std::vector<MatchPair> out;
   if (virtual_corners.empty() || camera_corners.empty()) return out;
 
-  using Cloud = detail::CornerCloud;
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud, double>, Cloud, 2, std::uint32_t>;
-  const Cloud cloud{&camera_corners};
-  const Tree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  const detail::CornerCloud cloud{&camera_corners};
+  const detail::KdTree2f<detail::CornerCloud> tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 
   const double radius = options.search_radius_px;
   // nanoflann's radius is the SQUARED distance for L2_Simple_Adaptor, tested with '<' on
   // float differences; gathering with (1 + 1e-4) r^2 keeps every pair the exact test below
   // accepts (float rounding is ~1e-7 relative), the test then drops the extra ones.
   const double gather_radius2 = radius * radius * (1.0 + 1e-4);
-#if NANOFLANN_VERSION >= 0x150  // 1.5 renamed the search options and the radius results' type
-  const nanoflann::SearchParameters params(0.0f, false);
-  std::vector<nanoflann::ResultItem<std::uint32_t, double>> found;
-#else
-  const nanoflann::SearchParams params(32, 0.0f, false);
-  std::vector<std::pair<std::uint32_t, double>> found;
-#endif
+  const auto params = detail::unsorted_radius_search();
+  detail::RadiusHits found;
   std::vector<int> cols;
   for (std::size_t i = 0; i < virtual_corners.size(); ++i) {
     const CornerFeature& v = virtual_corners[i];
