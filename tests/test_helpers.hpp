@@ -7,6 +7,7 @@
 #include <cmath>
 #include <doctest/doctest.h>
 #include <exception>
+#include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
@@ -22,6 +23,14 @@ inline Eigen::Matrix3d random_rotation(std::mt19937& rng) {
     q = Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng));
   } while (q.norm() < 1e-3);
   return q.normalized().toRotationMatrix();
+}
+
+/// Writes `text` to the file `path` (binary, truncating it); fails the test case when it cannot.
+inline void write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  REQUIRE_MESSAGE(out.good(), "cannot write " << path);
 }
 
 /// True when `text` contains `part`.

@@ -25,20 +25,13 @@ namespace {
 
 using lcec::test::contains;
 using lcec::test::message_of;
+using lcec::test::write_text;
 
 using lcec::detail::JsonDocument;
 using lcec::detail::JsonValue;
 using lcec::detail::parse_json;
 
 std::string tmp_path(const std::string& name) { return std::string(LCEC_TEST_TMP_DIR) + "/io_json_" + name; }
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  REQUIRE(out.good());
-  out << text;
-  out.close();
-  REQUIRE(out.good());
-}
 
 /// The FormatError message of parsing `text` (source name "doc.json").
 std::string syntax_error(const std::string& text, int max_depth = lcec::detail::kJsonMaxDepth) {

@@ -35,6 +35,7 @@ namespace {
 
 using lcec::test::contains;
 using lcec::test::message_of;
+using lcec::test::write_text;
 
 // A fresh, empty folder under the test tmp dir.
 fs::path fresh_dir(const std::string& name) {
@@ -49,12 +50,6 @@ std::string read_text(const fs::path& path) {
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::trunc);
-  out << text;
-  REQUIRE_MESSAGE(out.good(), "cannot write " << path.string());
 }
 
 // The text with the line starting with `key + ":"` replaced by `replacement` (dropped when

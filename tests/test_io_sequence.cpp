@@ -10,7 +10,6 @@
 #include <cmath>
 #include <cstddef>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -32,16 +31,9 @@ using lcec::PointXYZI;
 using lcec::SequenceEntry;
 using lcec::test::contains;
 using lcec::test::message_of;
+using lcec::test::write_text;
 
 std::string tmp_path(const std::string& name) { return std::string(LCEC_TEST_TMP_DIR) + "/io_sequence_" + name; }
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  REQUIRE(out.good());
-  out << text;
-  out.close();
-  REQUIRE(out.good());
-}
 
 /// The test camera: fx 900, fy 901, cx 640.5, cy 360.25, 1280x720, k1..k3 as below.
 PinholeCamerad reference_camera(int width = 1280, int height = 720, bool with_k3 = true) {
