@@ -492,3 +492,54 @@ TEST_CASE_TEMPLATE("isometry_from_rt rejects non-rotations and NaN, and cleans r
     CHECK(invalid_argument_message([&] { lcec::isometry_from_matrix(M33, what); }).find(what) != std::string::npos);
   }
 }
+
+TEST_CASE_TEMPLATE("all_finite agrees with Eigen's allFinite, entry by entry", S, float, double) {
+  const S bad[] = {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity()};
+  Eigen::Matrix<S, 4, 4> M = Eigen::Matrix<S, 4, 4>::Constant(S(1));
+  CHECK(lcec::all_finite(M));
+  for (int k = 0; k < 16; ++k) {
+    for (const S b : bad) {
+      Eigen::Matrix<S, 4, 4> with_bad = M;
+      with_bad(k) = b;
+      CHECK_FALSE(lcec::all_finite(with_bad));
+      CHECK(lcec::all_finite(with_bad) == with_bad.allFinite());
+    }
+  }
+  // Dynamic sizes and arrays, empty included.
+  Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> D(3, 5);
+  D.setConstant(S(-2));
+  CHECK(lcec::all_finite(D));
+  D(2, 4) = bad[0];
+  CHECK_FALSE(lcec::all_finite(D));
+  CHECK(lcec::all_finite(Eigen::Matrix<S, Eigen::Dynamic, 1>()));
+  Eigen::Array<S, 2, 1> a(S(1), std::numeric_limits<S>::max());
+  CHECK(lcec::all_finite(a));
+}
+
+TEST_CASE_TEMPLATE("orthogonality_error, determinant3 and is_rotation against Eigen's expressions", S, float, double) {
+  std::mt19937 rng(2718);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    Mat3<S> A;
+    for (int k = 0; k < 9; ++k) A(k) = S(u(rng));
+    const S brute = (A.transpose() * A - Mat3<S>::Identity()).cwiseAbs().maxCoeff();
+    CHECK(std::abs(lcec::orthogonality_error(A) - brute) <= tolerance<S>(1e-5, 1e-13) * (S(1) + brute));
+    CHECK(std::abs(lcec::determinant3(A) - A.determinant()) <= tolerance<S>(1e-5, 1e-13) * (S(1) + std::abs(A.determinant())));
+  }
+  const Mat3<S> R = lcec::so3_exp(random_rotation_vector(rng, 0.5, 3.0)).cast<S>();
+  CHECK(lcec::orthogonality_error(R) <= tolerance<S>(1e-6, 1e-15));
+  CHECK(lcec::is_rotation(R, S(1e-4)));
+  // A scaled rotation: R^T R = 1.21 I, so the error is 0.21.
+  CHECK(std::abs(lcec::orthogonality_error(Mat3<S>(S(1.1) * R)) - S(0.21)) <= tolerance<S>(1e-5, 1e-13));
+  CHECK_FALSE(lcec::is_rotation(Mat3<S>(S(1.1) * R), S(0.2)));
+  CHECK(lcec::is_rotation(Mat3<S>(S(1.1) * R), S(0.22)));
+  // A reflection is orthonormal but not proper.
+  const Mat3<S> reflection = R * Vec3<S>(1, 1, -1).asDiagonal();
+  CHECK(lcec::orthogonality_error(reflection) <= tolerance<S>(1e-6, 1e-15));
+  CHECK_FALSE(lcec::is_rotation(reflection, S(1e-4)));
+  // Non-finite: NaN error, never a rotation.
+  Mat3<S> with_nan = R;
+  with_nan(2, 1) = std::numeric_limits<S>::quiet_NaN();
+  CHECK(std::isnan(lcec::orthogonality_error(with_nan)));
+  CHECK_FALSE(lcec::is_rotation(with_nan, S(1)));
+}

@@ -10,6 +10,7 @@
 #include "lcec/alignment/lidar_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/metrics.hpp"
 #include "lcec/core/point_traits.hpp"

@@ -40,6 +40,7 @@
 #include "lcec/alignment/lidar_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/detail/parallel.hpp"
@@ -390,8 +391,12 @@ double edge_cost(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& cam
   return n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::infinity();
 }
 
+/// Geodesic angle (deg) between two rotations: acos((tr(a^T b) - 1) / 2), with tr(a^T b)
+/// summed entrywise (the Eigen product expression costs ~0.1 s of compile per unit).
 inline double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  const double c = std::clamp(((a.transpose() * b).trace() - 1.0) / 2.0, -1.0, 1.0);
+  double trace = 0;
+  for (int k = 0; k < 9; ++k) trace += a.data()[k] * b.data()[k];
+  const double c = std::clamp((trace - 1.0) / 2.0, -1.0, 1.0);
   return std::acos(c) * 180.0 / 3.14159265358979323846;
 }
 
@@ -555,7 +560,7 @@ Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& fr
         Mat6 A = JtWJ;
         A.diagonal() += mu * JtWJ.diagonal().cwiseMax(1e-9);
         Vec6 delta = A.ldlt().solve(-JtWr);
-        if (!delta.allFinite()) break;
+        if (!all_finite(delta)) break;
         // Caps: scale the whole step so neither part exceeds its bound.
         const double scale = std::min({1.0, max_angle / std::max(delta.head<3>().norm(), 1e-300),
                                        options.max_step_m / std::max(delta.tail<3>().norm(), 1e-300)});

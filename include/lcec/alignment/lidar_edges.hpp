@@ -47,6 +47,7 @@
 #include "lcec/alignment/image_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/projection/lidar_edges.hpp"
@@ -302,7 +303,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
 /// image_edges' convention (see the file comment). Throws InvalidArgument for bins < 1 or a
 /// zero or non-finite tangent.
 inline int orientation_bin(const Eigen::Vector2d& tangent, int bins) {
-  if (!tangent.allFinite() || tangent.squaredNorm() == 0) {
+  if (!all_finite(tangent) || tangent.squaredNorm() == 0) {
     throw InvalidArgument("orientation_bin: tangent must be finite and non-zero");
   }
   return gradient_orientation_bin(-tangent.y(), tangent.x(), bins);  // the normal (-ty, tx)

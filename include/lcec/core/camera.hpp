@@ -30,6 +30,7 @@
 #include <utility>
 
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 
 namespace lcec {
 
@@ -80,7 +81,7 @@ struct RadTanDistortion {
       const Scalar det = J.determinant();
       if (!(std::abs(det) > Scalar(1e-12))) return false;
       n -= J.inverse() * residual;
-      if (!n.allFinite()) return false;
+      if (!all_finite(n)) return false;
     }
     return (distort(n) - d).norm() <= Scalar(10) * tolerance * (Scalar(1) + d.norm());
   }
@@ -127,7 +128,7 @@ class PinholeCamera {
 
   /// From a 3x3 intrinsic matrix K = [fx s cx; 0 fy cy; 0 0 1] (skew must be zero).
   static PinholeCamera from_matrix(const Mat3& K, int width, int height, const Distortion& distortion = {}) {
-    if (!K.allFinite()) throw InvalidArgument("PinholeCamera::from_matrix: K has a non-finite entry");
+    if (!all_finite(K)) throw InvalidArgument("PinholeCamera::from_matrix: K has a non-finite entry");
     if (std::abs(K(0, 1)) > Scalar(1e-9) * std::abs(K(0, 0)) || K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 ||
         std::abs(K(2, 2) - Scalar(1)) > Scalar(1e-6)) {
       throw InvalidArgument("PinholeCamera::from_matrix: K must be [fx 0 cx; 0 fy cy; 0 0 1]");

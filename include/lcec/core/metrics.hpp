@@ -13,6 +13,7 @@
 #include <string>
 
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
 
@@ -41,10 +42,10 @@ template <class Scalar>
 CalibrationError<Scalar> calibration_error(const Isometry3<Scalar>& T_camera_lidar_estimate, const Isometry3<Scalar>& T_camera_lidar_truth) {
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
-  if (!T_camera_lidar_estimate.matrix().allFinite()) {
+  if (!all_finite(T_camera_lidar_estimate.matrix())) {
     throw InvalidArgument("calibration_error: T_camera_lidar_estimate has a non-finite entry");
   }
-  if (!T_camera_lidar_truth.matrix().allFinite()) {
+  if (!all_finite(T_camera_lidar_truth.matrix())) {
     throw InvalidArgument("calibration_error: T_camera_lidar_truth has a non-finite entry");
   }
   const Mat3 R_estimate = T_camera_lidar_estimate.linear();

@@ -16,12 +16,14 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 
 namespace lcec {
 
@@ -36,18 +38,48 @@ using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
 using Vector6d = Vector6<double>;
 using Vector6f = Vector6<float>;
 
+/// max_ij |(R^T R - I)_ij|: how far the columns of R are from orthonormal (NaN when R is not
+/// finite). Written out: the Eigen product expression costs ~0.1 s of compile per scalar
+/// type in every translation unit that includes this header.
+template <class Scalar>
+Scalar orthogonality_error(const Eigen::Matrix<Scalar, 3, 3>& R) {
+  if (!all_finite(R)) return std::numeric_limits<Scalar>::quiet_NaN();
+  Scalar error = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const Scalar dot = R(0, i) * R(0, j) + R(1, i) * R(1, j) + R(2, i) * R(2, j);
+      error = std::max(error, std::abs(dot - Scalar(i == j ? 1 : 0)));
+    }
+  }
+  return error;
+}
+
+/// det R of a 3x3 matrix, by cofactors along the first row.
+template <class Scalar>
+Scalar determinant3(const Eigen::Matrix<Scalar, 3, 3>& R) {
+  return R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) - R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+         R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
+}
+
+/// True when R is finite, orthonormal to within `tolerance` (orthogonality_error) and proper
+/// (det R > 0).
+template <class Scalar>
+bool is_rotation(const Eigen::Matrix<Scalar, 3, 3>& R, Scalar tolerance) {
+  return orthogonality_error(R) <= tolerance && determinant3(R) > Scalar(0);
+}
+
 /// A rigid transform from a rotation matrix and a translation as read from a file or a
 /// user: throws InvalidArgument naming `what` when R is not a rotation (non-finite,
 /// determinant far from +1, or columns far from orthonormal), and projects R onto SO(3)
 /// otherwise (calibration files carry ~1e-6 rounding).
 template <class Scalar>
 Isometry3<Scalar> isometry_from_rt(const Eigen::Matrix<Scalar, 3, 3>& R, const Eigen::Matrix<Scalar, 3, 1>& t, const std::string& what) {
-  if (!R.allFinite() || !t.allFinite()) throw InvalidArgument(what + ": rotation or translation has a non-finite entry");
-  const Scalar orthogonality_error = (R.transpose() * R - Eigen::Matrix<Scalar, 3, 3>::Identity()).cwiseAbs().maxCoeff();
-  if (orthogonality_error > Scalar(1e-2) || R.determinant() < Scalar(0.5)) {
+  if (!all_finite(R) || !all_finite(t)) throw InvalidArgument(what + ": rotation or translation has a non-finite entry");
+  const Scalar orthogonality = orthogonality_error(R);
+  const Scalar det = determinant3(R);
+  if (orthogonality > Scalar(1e-2) || det < Scalar(0.5)) {
     throw InvalidArgument(what + ": the 3x3 rotation part is not a rotation matrix (R^T R - I up to " +
-                          std::to_string(static_cast<double>(orthogonality_error)) + ", det " +
-                          std::to_string(static_cast<double>(R.determinant())) + ")");
+                          std::to_string(static_cast<double>(orthogonality)) + ", det " + std::to_string(static_cast<double>(det)) + ")");
   }
   const Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Isometry3<Scalar> T = Isometry3<Scalar>::Identity();

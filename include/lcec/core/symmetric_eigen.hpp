@@ -16,6 +16,8 @@
 #include <limits>
 #include <utility>
 
+#include "lcec/core/finite.hpp"
+
 namespace lcec {
 
 template <class Scalar, int N>
@@ -38,7 +40,7 @@ SymmetricEigen<Scalar, N> symmetric_eigen(const Eigen::Matrix<Scalar, N, N>& A) 
   for (int j = 0; j < N; ++j) {
     for (int i = j; i < N; ++i) a(i, j) = a(j, i) = A(i, j);
   }
-  if (!a.allFinite()) return out;
+  if (!all_finite(a)) return out;
   out.ok = true;
   // Work on A / max|a_ij| so that squares neither overflow nor underflow.
   const Scalar scale = a.cwiseAbs().maxCoeff();

@@ -19,6 +19,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
@@ -135,7 +136,7 @@ Image<Rgb8> draw_projected_points(const Image<Rgb8>& image, const Cloud& cloud, 
     throw InvalidArgument("draw_projected_points: the image must hold one Rgb8 per pixel (channels() == 1), got " +
                           std::to_string(image.channels()));
   }
-  if (!T_camera_lidar.matrix().allFinite()) throw InvalidArgument("draw_projected_points: T_camera_lidar has a non-finite entry");
+  if (!all_finite(T_camera_lidar.matrix())) throw InvalidArgument("draw_projected_points: T_camera_lidar has a non-finite entry");
   const auto begin = std::begin(cloud);
   const auto end = std::end(cloud);
   if (begin == end) throw InvalidArgument("draw_projected_points: the cloud is empty");
@@ -144,7 +145,7 @@ Image<Rgb8> draw_projected_points(const Image<Rgb8>& image, const Cloud& cloud, 
   std::size_t index = 0;
   for (auto it = begin; it != end; ++it, ++index) {
     const Vec3 p_lidar = point_xyz<Scalar>(*it);
-    if (!p_lidar.allFinite()) {
+    if (!all_finite(p_lidar)) {
       std::ostringstream message;
       message << "draw_projected_points: point " << index << " of the cloud has a non-finite coordinate (x y z = "
               << p_lidar.transpose() << ")";

@@ -26,6 +26,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
@@ -415,7 +416,7 @@ DpcmResult<typename Camera::scalar> dual_path_matching(const Cloud& cloud, const
   if (std::begin(cloud) == std::end(cloud)) throw InvalidArgument("dual_path_matching: the cloud is empty");
   std::size_t point = 0;
   for (const auto& p : cloud) {
-    if (!point_xyz<S>(p).allFinite()) {
+    if (!all_finite(point_xyz<S>(p))) {
       throw InvalidArgument("dual_path_matching: cloud point " + std::to_string(point) + " has a non-finite coordinate");
     }
     ++point;

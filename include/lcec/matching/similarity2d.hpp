@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 
 namespace lcec {
 
@@ -129,8 +130,8 @@ Similarity2<Scalar> estimate_similarity(const std::vector<Eigen::Matrix<Scalar, 
   V2 mean_src = V2::Zero(), mean_dst = V2::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const V2 a = src[i].template cast<double>(), b = dst[i].template cast<double>();
-    if (!a.allFinite()) throw InvalidArgument("estimate_similarity: src[" + std::to_string(i) + "] is not finite");
-    if (!b.allFinite()) throw InvalidArgument("estimate_similarity: dst[" + std::to_string(i) + "] is not finite");
+    if (!all_finite(a)) throw InvalidArgument("estimate_similarity: src[" + std::to_string(i) + "] is not finite");
+    if (!all_finite(b)) throw InvalidArgument("estimate_similarity: dst[" + std::to_string(i) + "] is not finite");
     const double w = weight(i);
     if (!(w >= 0) || !std::isfinite(w)) {
       throw InvalidArgument("estimate_similarity: weights[" + std::to_string(i) + "] must be finite and >= 0");
@@ -195,7 +196,7 @@ Similarity2<Scalar> estimate_similarity(const std::vector<Eigen::Matrix<Scalar, 
   Eigen::Matrix2d sR;
   sR << zr, -zi, zi, zr;
   const V2 t = mean_dst - sR * mean_src;  // Eq. (LscLaw_final): dst = s R src + t
-  if (!t.allFinite()) return fall_back("translation only: non-finite translation estimate");
+  if (!all_finite(t)) return fall_back("translation only: non-finite translation estimate");
 
   if (std::isfinite(options.max_rms_px)) {
     double sum = 0;
@@ -232,8 +233,8 @@ Similarity2<Scalar> similarity_from_boxes(Eigen::Matrix<Scalar, 2, 1> src_centre
                                           const SimilarityOptions& options = {}, std::string* reason = nullptr) {
   static_assert(std::is_floating_point_v<Scalar>, "lcec: similarity_from_boxes needs a floating-point Scalar (float or double)");
   options.validate();
-  if (!src_centre.allFinite()) throw InvalidArgument("similarity_from_boxes: src_centre is not finite");
-  if (!dst_centre.allFinite()) throw InvalidArgument("similarity_from_boxes: dst_centre is not finite");
+  if (!all_finite(src_centre)) throw InvalidArgument("similarity_from_boxes: src_centre is not finite");
+  if (!all_finite(dst_centre)) throw InvalidArgument("similarity_from_boxes: dst_centre is not finite");
   const auto check_size = [](Scalar v, const char* name) {
     if (!(v > 0) || !std::isfinite(v)) throw InvalidArgument(std::string("similarity_from_boxes: ") + name + " must be finite and > 0");
   };

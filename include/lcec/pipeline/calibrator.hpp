@@ -20,6 +20,7 @@
 #include "lcec/alignment/edge_alignment.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
@@ -227,13 +228,13 @@ class Calibrator {
     std::size_t i = 0;
     for (const auto& p : cloud) {
       const Eigen::Vector3f xyz = point_xyz<float>(p);
-      if (!xyz.allFinite()) throw InvalidArgument(name + ": cloud point " + std::to_string(i) + " has a non-finite coordinate");
+      if (!all_finite(xyz)) throw InvalidArgument(name + ": cloud point " + std::to_string(i) + " has a non-finite coordinate");
       scene.cloud.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
       ++i;
     }
     if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
     detail::check_image_size(image, camera_, name.c_str());
-    if (guess && !guess->matrix().allFinite()) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
+    if (guess && !all_finite(guess->matrix())) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
     scene.image = image.width() == working_camera_.width() && image.height() == working_camera_.height()
                       ? image
                       : resize_area(image, working_camera_.width(), working_camera_.height());

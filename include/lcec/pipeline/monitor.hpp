@@ -19,6 +19,7 @@
 #include "lcec/alignment/edge_alignment.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
@@ -83,7 +84,7 @@ struct MonitorOptions {
     positive(z, "z");
     if (min_edge_points < 6) throw InvalidArgument("MonitorOptions::min_edge_points must be >= 6");
     edges.validate();
-    if (!lidar_origin.allFinite()) throw InvalidArgument("MonitorOptions::lidar_origin must be finite");
+    if (!all_finite(lidar_origin)) throw InvalidArgument("MonitorOptions::lidar_origin must be finite");
   }
 };
 
@@ -114,8 +115,7 @@ class MiscalibrationMonitor {
 
   /// A new extrinsic to watch (e.g. after a re-calibration): the window starts empty.
   void set_extrinsic(const Isometry3<Scalar>& T_camera_lidar) {
-    const Eigen::Matrix<Scalar, 3, 3> R = T_camera_lidar.linear();
-    if (!T_camera_lidar.matrix().allFinite() || !(R.transpose() * R).isApprox(Eigen::Matrix<Scalar, 3, 3>::Identity(), Scalar(1e-4))) {
+    if (!all_finite(T_camera_lidar.matrix()) || !is_rotation(Eigen::Matrix<Scalar, 3, 3>(T_camera_lidar.linear()), Scalar(1e-4))) {
       throw InvalidArgument("MiscalibrationMonitor: T_camera_lidar must be finite with a rotation part");
     }
     T_ = T_camera_lidar;
@@ -130,7 +130,7 @@ class MiscalibrationMonitor {
   MonitorReport push(const Cloud& cloud, const Image<Rgb8>& image) {
     std::size_t count = 0;
     for (const auto& p : cloud) {
-      if (!point_xyz<float>(p).allFinite()) throw InvalidArgument("MiscalibrationMonitor::push: cloud point " + std::to_string(count) + " has a non-finite coordinate");
+      if (!all_finite(point_xyz<float>(p))) throw InvalidArgument("MiscalibrationMonitor::push: cloud point " + std::to_string(count) + " has a non-finite coordinate");
       ++count;
     }
     if (count == 0) throw InvalidArgument("MiscalibrationMonitor::push: the cloud is empty");

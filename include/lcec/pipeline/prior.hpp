@@ -13,6 +13,7 @@
 
 #include "lcec/alignment/edge_alignment.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/projection/layout.hpp"
 
@@ -42,22 +43,19 @@ struct MountingPrior {
     if (!(centre_m > 0) || !std::isfinite(centre_m) || centre_m > 50) {
       throw InvalidArgument("MountingPrior::centre_m must be finite and in (0, 50], got " + std::to_string(centre_m));
     }
-    const Eigen::Matrix3d R = T_camera_lidar.linear();
-    if (!T_camera_lidar.matrix().allFinite() || !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || !(R.determinant() > 0)) {
+    if (!all_finite(T_camera_lidar.matrix()) || !is_rotation(Eigen::Matrix3d(T_camera_lidar.linear()), 1e-6)) {
       throw InvalidArgument("MountingPrior::T_camera_lidar must be finite with a rotation part");
     }
-    if (!lidar_origin.allFinite()) throw InvalidArgument("MountingPrior::lidar_origin must be finite");
+    if (!all_finite(lidar_origin)) throw InvalidArgument("MountingPrior::lidar_origin must be finite");
   }
 
-  Eigen::Vector3d camera_centre() const { return -T_camera_lidar.linear().transpose() * T_camera_lidar.translation(); }
+  Eigen::Vector3d camera_centre() const { return camera_centre_in_lidar(T_camera_lidar); }
 
   /// Geodesic angle (deg) and camera-centre distance (m) of T from the prior's pose.
   template <class Scalar>
   std::pair<double, double> distance(const Isometry3<Scalar>& T) const {
     const Isometry3<double> Td = T.template cast<double>();
-    const double c = std::clamp(((T_camera_lidar.linear().transpose() * Td.linear()).trace() - 1.0) / 2.0, -1.0, 1.0);
-    const Eigen::Vector3d centre = -Td.linear().transpose() * Td.translation();
-    return {std::acos(c) * 180.0 / 3.14159265358979323846, (centre - camera_centre()).norm()};
+    return {detail::rotation_angle_deg(T_camera_lidar.linear(), Td.linear()), (camera_centre_in_lidar(Td) - camera_centre()).norm()};
   }
 
   /// Empty when T lies strictly inside the prior, else why not (for a status reason). The

@@ -23,8 +23,10 @@
 #include "lcec/alignment/edge_alignment.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/detail/parallel.hpp"
+#include "lcec/projection/layout.hpp"
 
 namespace lcec {
 
@@ -49,7 +51,7 @@ inline const char* to_string(Verdict verdict) noexcept {
 struct PoseOffset {
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  bool finite() const { return rotation_deg.allFinite() && centre_m.allFinite(); }
+  bool finite() const { return all_finite(rotation_deg) && all_finite(centre_m); }
 };
 
 template <class Scalar>
@@ -57,7 +59,7 @@ PoseOffset pose_offset(const Isometry3<Scalar>& estimate, const Isometry3<Scalar
   const Isometry3<double> E = estimate.template cast<double>(), R = reference.template cast<double>();
   PoseOffset offset;
   offset.rotation_deg = so3_log<double>(E.linear() * R.linear().transpose()) * (180.0 / 3.14159265358979323846);
-  offset.centre_m = -E.linear().transpose() * E.translation() + R.linear().transpose() * R.translation();
+  offset.centre_m = camera_centre_in_lidar(E) - camera_centre_in_lidar(R);
   return offset;
 }
 
@@ -210,7 +212,7 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
     return report;
   }
   const auto combine = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double floor) {
-    const Eigen::Vector3d larger = b.allFinite() ? a.cwiseMax(b) : a;
+    const Eigen::Vector3d larger = all_finite(b) ? a.cwiseMax(b) : a;
     return (larger.cwiseAbs2() + Eigen::Vector3d::Constant(floor * floor)).cwiseSqrt().eval();
   };
   report.sigma_rotation_deg = combine(pnp_rotation, edge_rotation, options.sigma_floor_rotation_deg);

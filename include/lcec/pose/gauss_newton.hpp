@@ -51,6 +51,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/core/symmetric_eigen.hpp"
 #include "lcec/pose/robust_cost.hpp"
@@ -432,7 +433,7 @@ class ReprojectionTerm {
       Vec2 uv;
       if (camera_.project(p_camera, uv)) {
         imaged(i, (uv - pixels_[i]).squaredNorm());
-      } else if (!p_camera.allFinite()) {
+      } else if (!all_finite(p_camera)) {
         imaged(i, std::numeric_limits<Scalar>::quiet_NaN());  // a NaN point poisons the cost instead of passing as "not imaged"
       } else {
         not_imaged(i);
@@ -459,7 +460,7 @@ class ReprojectionTerm {
       if (!project_with_jacobian(camera_, p_camera, uv, J_uv_xi)) {
         // project() rejects NaN as "not imaged"; make it poison the cost so that refine_pose
         // reports invalid_input (checked only on this rare branch)
-        c += p_camera.allFinite() ? f * not_imaged_cost_ : std::numeric_limits<Scalar>::quiet_NaN();
+        c += all_finite(p_camera) ? f * not_imaged_cost_ : std::numeric_limits<Scalar>::quiet_NaN();
         continue;
       }
       const Vec2 r = uv - pixels_[i];
@@ -830,7 +831,7 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
 
   LmResult<Scalar> result;
   result.T_refined = T_initial;
-  if (!T_initial.matrix().allFinite()) {
+  if (!all_finite(T_initial.matrix())) {
     result.status = LmStatus::invalid_input;
     result.reason = "T_initial has a non-finite entry";
     return result;
@@ -840,7 +841,7 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
   detail::lm::evaluate(terms, T_initial, current);
   result.initial_cost = result.final_cost = current.cost;
   result.residuals_used = current.count;
-  if (!std::isfinite(current.cost) || !current.JtWJ.allFinite() || !current.JtWr.allFinite()) {
+  if (!std::isfinite(current.cost) || !all_finite(current.JtWJ) || !all_finite(current.JtWr)) {
     result.status = LmStatus::invalid_input;
     result.reason = "the cost at T_initial is not finite (" + format_number(current.cost) + "): NaN or infinite input data";
     return result;
@@ -923,7 +924,7 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
       continue;
     }
     const Vec6 delta = -llt.solve(current.JtWr);
-    if (!delta.allFinite()) {
+    if (!all_finite(delta)) {
       status = LmStatus::diverged;
       reason = "non-finite step";
       break;
@@ -956,7 +957,7 @@ LmResult<Scalar> refine_pose(const Isometry3<Scalar>& T_initial, const Terms& te
     const Scalar actual = current.cost - trial_cost;
     if (std::isfinite(trial_cost) && actual > 0) {
       if (!evaluated) detail::lm::evaluate(terms, T_trial, trial);
-      if (!trial.JtWJ.allFinite() || !trial.JtWr.allFinite()) {
+      if (!all_finite(trial.JtWJ) || !all_finite(trial.JtWr)) {
         status = LmStatus::diverged;
         reason = "non-finite normal equations after a step";
         break;

@@ -43,6 +43,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 
 namespace lcec {
@@ -204,7 +205,7 @@ int solve_p3p_work(const std::array<Eigen::Matrix<W, 3, 1>, 3>& points_world, co
   // --- input checks
   std::array<Vec3, 3> y;
   for (int i = 0; i < 3; ++i) {
-    if (!points_world[i].allFinite() || !bearings[i].allFinite()) return 0;
+    if (!all_finite(points_world[i]) || !all_finite(bearings[i])) return 0;
     const Scalar norm = bearings[i].norm();
     if (!(norm > std::sqrt(std::numeric_limits<Scalar>::min()))) return 0;
     y[i] = bearings[i] / norm;
@@ -351,7 +352,7 @@ int solve_p3p_work(const std::array<Eigen::Matrix<W, 3, 1>, 3>& points_world, co
       if (!(md_max > Scalar(0))) continue;
       Vec3 L = std::sqrt(a(k) / md_max) * d;
       detail::refine_p3p_depths(L, a, b);
-      if (!L.allFinite() || !(L.minCoeff() > Scalar(0))) continue;
+      if (!all_finite(L) || !(L.minCoeff() > Scalar(0))) continue;
       const Vec3 F = detail::p3p_residual(L, a, b);
       // F_k = l_i^2 + l_j^2 - 2 b_ij l_i l_j - a_ij rounds at eps (l_i^2 + l_j^2): compare with that
       const Vec3 L2 = L.cwiseAbs2();
@@ -375,7 +376,7 @@ int solve_p3p_work(const std::array<Eigen::Matrix<W, 3, 1>, 3>& points_world, co
     if (!detail::triangle_frame(P1, P2, P3, frame_camera)) continue;
     const Mat3 R = frame_camera * frame_world.transpose();
     const Vec3 t = (P1 + P2 + P3) / Scalar(3) - R * centroid_world;
-    if (!R.allFinite() || !t.allFinite()) continue;
+    if (!all_finite(R) || !all_finite(t)) continue;
     Isometry3<Scalar> T = Isometry3<Scalar>::Identity();
     T.linear() = R;
     T.translation() = t;
@@ -420,7 +421,7 @@ int solve_p3p(const std::array<Eigen::Matrix<Scalar, 3, 1>, 3>& points_world, co
     int written = 0;
     for (int k = 0; k < count; ++k) {
       const Isometry3<Scalar> T = solutions_w[static_cast<std::size_t>(k)].template cast<Scalar>();
-      if (T.matrix().allFinite()) T_camera_world[static_cast<std::size_t>(written++)] = T;  // overflow in float
+      if (all_finite(T.matrix())) T_camera_world[static_cast<std::size_t>(written++)] = T;  // overflow in float
     }
     return written;
   }

@@ -63,6 +63,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/core/symmetric_eigen.hpp"
 
@@ -153,7 +154,7 @@ Eigen::Matrix<W, 3, 3> pnp_minimise_rotation(const Eigen::Matrix<W, 9, 9>& Omega
       if (ldlt.info() != Eigen::Success) break;
       omega = -ldlt.solve(g);
     }
-    if (!omega.allFinite()) break;
+    if (!all_finite(omega)) break;
     bool improved = false;
     for (int halving = 0; halving < 8; ++halving) {
       const Mat3 R_new = so3_exp<W>(omega) * R;
@@ -205,8 +206,8 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
   W coordinate_size = 0;
   for (std::size_t k = 0; k < count; ++k) {
     const std::size_t i = index_of(k);
-    if (!points_world[i].allFinite()) return pnp_failure<Scalar>("points_world[" + std::to_string(i) + "] is not finite");
-    if (!normalized[i].allFinite()) return pnp_failure<Scalar>("normalized[" + std::to_string(i) + "] is not finite");
+    if (!all_finite(points_world[i])) return pnp_failure<Scalar>("points_world[" + std::to_string(i) + "] is not finite");
+    if (!all_finite(normalized[i])) return pnp_failure<Scalar>("normalized[" + std::to_string(i) + "] is not finite");
     const W w = weight_of(i);
     if (!(w >= W(0)) || !std::isfinite(w)) {
       return pnp_failure<Scalar>("weights[" + std::to_string(i) + "] is negative or not finite");
@@ -276,7 +277,7 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
   // Omega = sum A^T Q A + 2 sum_QA^T P + P^T sum_Q P = sum A^T Q A + sum_QA^T P
   Omega += sum_QA.transpose() * P;
   Omega = (W(0.5) * (Omega + Omega.transpose())).eval();
-  if (!Omega.allFinite()) return pnp_failure<Scalar>("the cost matrix is not finite");
+  if (!all_finite(Omega)) return pnp_failure<Scalar>("the cost matrix is not finite");
 
   // --- regional minima from +-sqrt(3) e_k of every eigenvector of Omega
   const SymmetricEigen<W, 9> omega_eigen = symmetric_eigen(Omega);
@@ -295,7 +296,7 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
       const Mat3w R0 = nearest_rotation<W>(Eigen::Map<const Mat3w>(v.data()));
       W cost = 0;
       const Mat3w R = pnp_minimise_rotation<W>(Omega, R0, cost);
-      if (!R.allFinite() || !std::isfinite(cost)) continue;
+      if (!all_finite(R) || !std::isfinite(cost)) continue;
       bool seen = false;
       for (int j = 0; j < minima_count && !seen; ++j) seen = (minima[j] - R).norm() < W(1e-9);
       if (seen) continue;
@@ -361,7 +362,7 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
     const Eigen::LDLT<Eigen::Matrix<Scalar, 6, 6>> ldlt(H);
     if (ldlt.info() != Eigen::Success) break;
     const Vector6<Scalar> delta = -ldlt.solve(g);
-    if (!delta.allFinite()) break;
+    if (!all_finite(delta)) break;
     const Isometry3<Scalar> T_new = perturb_left<Scalar>(T, delta);
     const Scalar cost_new = reprojection_cost(T_new);
     // A step must lower the cost, except a small one (|delta| <= sqrt(eps), rad and m): near
@@ -375,7 +376,7 @@ PnpSolution<Scalar> solve_pnp_impl(const std::vector<Eigen::Matrix<Scalar, 3, 1>
     // once the step is below sqrt(eps)/100 the next one changes nothing that matters
     if (step <= Scalar(0.01) * std::sqrt(eps)) break;
   }
-  if (!T.matrix().allFinite()) return pnp_failure<Scalar>("the solver produced a non-finite pose");
+  if (!all_finite(T.matrix())) return pnp_failure<Scalar>("the solver produced a non-finite pose");
 
   PnpSolution<Scalar> solution;
   solution.T_camera_world = T;

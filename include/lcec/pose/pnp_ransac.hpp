@@ -19,6 +19,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/pose/gauss_newton.hpp"
 #include "lcec/pose/p3p.hpp"
@@ -185,12 +186,12 @@ PnpRansacResult<typename Camera::scalar> solve_pnp_ransac(const std::vector<Eige
   std::vector<Vec2> normalized;
   normalized.reserve(pixels.size());
   for (std::size_t i = 0; i < pixels.size(); ++i) {
-    if (!points_lidar[i].allFinite() || !pixels[i].allFinite()) {
+    if (!all_finite(points_lidar[i]) || !all_finite(pixels[i])) {
       result.reason = "correspondence " + std::to_string(i) + " has a non-finite coordinate";
       return result;
     }
     const Eigen::Matrix<S, 3, 1> ray = camera.unproject(pixels[i]);
-    if (!ray.allFinite()) {
+    if (!all_finite(ray)) {
       result.reason = "pixel " + std::to_string(i) + " cannot be undistorted by the camera model";
       return result;
     }

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/random.hpp"
 #include "lcec/core/symmetric_eigen.hpp"
@@ -80,7 +81,7 @@ GroundPlane<Scalar> fit_ground_plane(const Cloud& cloud, const GroundOptions& op
     std::size_t i = 0;
     for (const Point& p : cloud) {
       const Eigen::Vector3d q = point_xyz<double>(p);
-      if (!q.allFinite()) throw InvalidArgument("fit_ground_plane: point " + std::to_string(i) + " has a non-finite coordinate");
+      if (!all_finite(q)) throw InvalidArgument("fit_ground_plane: point " + std::to_string(i) + " has a non-finite coordinate");
       points.push_back(q);
       ++i;
     }

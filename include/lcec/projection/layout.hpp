@@ -20,6 +20,7 @@
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/point_traits.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/discriminator/feature_density.hpp"
 
@@ -38,10 +39,14 @@ Isometry3<Scalar> front_facing_rotation() {
   return T_virtual_lidar;
 }
 
-/// The camera centre (LiDAR frame) of a T_virtual_lidar: c = -R^T t.
+/// The camera centre (LiDAR frame) of a T_virtual_lidar: c = -R^T t. Written out: the Eigen
+/// product expression costs ~80 ms of compile per scalar in every including unit.
 template <class Scalar>
 Eigen::Matrix<Scalar, 3, 1> camera_centre_in_lidar(const Isometry3<Scalar>& T_virtual_lidar) {
-  return -(T_virtual_lidar.linear().transpose() * T_virtual_lidar.translation());
+  const auto& M = T_virtual_lidar.matrix();
+  Eigen::Matrix<Scalar, 3, 1> c;
+  for (int k = 0; k < 3; ++k) c(k) = -(M(0, k) * M(0, 3) + M(1, k) * M(1, 3) + M(2, k) * M(2, 3));
+  return c;
 }
 
 /// The pose with T's rotation whose camera centre sits at c_lidar: [R | -R c].
@@ -63,7 +68,7 @@ std::vector<Isometry3<Scalar>> virtual_camera_poses(int n, const Isometry3<Scala
   if (!std::isfinite(static_cast<double>(radius)) || !(radius > 0)) {
     throw InvalidArgument("virtual_camera_poses: radius must be finite and > 0, got " + std::to_string(static_cast<double>(radius)));
   }
-  if (!T_center_lidar.matrix().allFinite()) throw InvalidArgument("virtual_camera_poses: T_center_lidar has a non-finite entry");
+  if (!all_finite(T_center_lidar.matrix())) throw InvalidArgument("virtual_camera_poses: T_center_lidar has a non-finite entry");
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   const std::array<Vec3, 6> directions = {Vec3::UnitX(), Vec3(-Vec3::UnitX()), Vec3::UnitY(),
                                           Vec3(-Vec3::UnitY()), Vec3::UnitZ(), Vec3(-Vec3::UnitZ())};
@@ -94,7 +99,7 @@ std::vector<Isometry3<Scalar>> yawed_views(int n, const Isometry3<Scalar>& T_fro
   if (!std::isfinite(span_deg) || !(span_deg > 0)) {
     throw InvalidArgument("yawed_views: span_deg must be finite and > 0, got " + std::to_string(span_deg));
   }
-  if (!T_front.matrix().allFinite()) throw InvalidArgument("yawed_views: T_front has a non-finite entry");
+  if (!all_finite(T_front.matrix())) throw InvalidArgument("yawed_views: T_front has a non-finite entry");
   const double pi = 3.14159265358979323846;
   const Eigen::Matrix<Scalar, 3, 1> centre = camera_centre_in_lidar(T_front);
   std::vector<Isometry3<Scalar>> views;

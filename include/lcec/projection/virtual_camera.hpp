@@ -44,6 +44,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/detail/float_bits.hpp"
 #include "lcec/core/point_traits.hpp"
@@ -212,7 +213,7 @@ class Renderer {
     static_assert(std::is_same_v<typename Camera::scalar, Scalar>,
                   "lcec: Renderer<Scalar> needs a camera with the same scalar (Camera::scalar == Scalar)");
     options.validate();
-    if (!T_virtual_lidar.matrix().allFinite()) throw InvalidArgument("render: T_virtual_lidar has a non-finite entry");
+    if (!all_finite(T_virtual_lidar.matrix())) throw InvalidArgument("render: T_virtual_lidar has a non-finite entry");
     const std::size_t n = static_cast<std::size_t>(std::distance(std::begin(cloud), std::end(cloud)));
     if (n == 0) throw InvalidArgument("render: the cloud is empty");
     if (n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {

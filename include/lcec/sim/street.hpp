@@ -25,6 +25,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/random.hpp"
@@ -305,7 +306,7 @@ inline Hit cast_ray_brute_force(const StreetWorld& world, const Eigen::Vector3d&
 inline Hit cast_ray(const StreetWorld& world, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                     double t_max = std::numeric_limits<double>::infinity()) {
   Hit best;
-  if (!o.allFinite() || !d.allFinite()) return best;
+  if (!all_finite(o) || !all_finite(d)) return best;
   const Eigen::Vector3d inv_d = detail::reciprocal(d);
   detail::cast_ground(world, o, d, best);
   for (std::size_t i = 0; i < world.global_count; ++i) {
@@ -628,12 +629,10 @@ struct StreetOptions {
     } catch (const InvalidArgument& e) {
       throw InvalidArgument(std::string("StreetOptions::camera: ") + (e.what() + 6));
     }
-    const Eigen::Matrix3d R = T_camera_lidar.linear();
-    if (!T_camera_lidar.matrix().allFinite() || !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-9) || !(R.determinant() > 0)) {
+    if (!all_finite(T_camera_lidar.matrix()) || !is_rotation(Eigen::Matrix3d(T_camera_lidar.linear()), 1e-9)) {
       throw InvalidArgument("StreetOptions::T_camera_lidar must be finite with a rotation part");
     }
-    const Eigen::Matrix3d Rc = T_cloud_lidar.linear();
-    if (!T_cloud_lidar.matrix().allFinite() || !(Rc.transpose() * Rc).isApprox(Eigen::Matrix3d::Identity(), 1e-9) || !(Rc.determinant() > 0)) {
+    if (!all_finite(T_cloud_lidar.matrix()) || !is_rotation(Eigen::Matrix3d(T_cloud_lidar.linear()), 1e-9)) {
       throw InvalidArgument("StreetOptions::T_cloud_lidar must be finite with a rotation part");
     }
     if (!std::isfinite(scene_spacing_m) || !(scene_spacing_m > 0)) throw InvalidArgument("StreetOptions::scene_spacing_m must be finite and > 0");
