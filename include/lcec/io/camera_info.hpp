@@ -53,6 +53,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/io/detail/file.hpp"
 #include "lcec/io/detail/json.hpp"  // parse_double: locale-independent number parsing
 #include "lcec/io/opencalib.hpp"
@@ -119,7 +120,7 @@ inline RadTanDistortion<double> intrinsics_distortion(const std::vector<double>&
 inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int height, const RadTanDistortion<double>& distortion,
                                         const std::string& source, int line) {
   constexpr double kTolerance = 1e-9;
-  if (!K.allFinite()) intrinsics_fail(source, line, "K has a non-finite entry");
+  if (!all_finite(K)) intrinsics_fail(source, line, "K has a non-finite entry");
   if (std::abs(K(2, 0)) > kTolerance || std::abs(K(2, 1)) > kTolerance || std::abs(K(2, 2) - 1) > kTolerance) {
     intrinsics_fail(source, line,
                     "the last row of K must be [0 0 1], got [" + intrinsics_text(K(2, 0)) + " " + intrinsics_text(K(2, 1)) + " " +
@@ -144,8 +145,7 @@ inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int
 
 /// Index of the first character that is neither whitespace nor a UTF-8 byte-order mark.
 inline std::size_t intrinsics_first_char(const std::string& text) {
-  const std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  const std::size_t first = text.find_first_not_of(" \t\r\n\v\f", start);
+  const std::size_t first = text.find_first_not_of(" \t\r\n\v\f", utf8_bom_length(text));
   return first == std::string::npos ? text.size() : first;
 }
 
@@ -174,16 +174,10 @@ class CameraInfoYaml {
   static CameraInfoYaml parse(const std::string& text, const std::string& source) {
     CameraInfoYaml yaml;
     yaml.source_ = source;
-    std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-    int number = 0;
     YamlLine pending;  // a flow list whose ']' is still to come
     int depth = 0;     // its bracket depth
-    while (start < text.size()) {
-      std::size_t end = text.find('\n', start);
-      if (end == std::string::npos) end = text.size();
-      ++number;
-      std::string content = strip_comment(text.substr(start, end - start));
-      start = end + 1;
+    for_each_line(text, [&](const std::string& text_line, int number) {
+      std::string content = strip_comment(text_line);
       if (!content.empty() && content.back() == '\r') content.pop_back();
 
       if (depth > 0) {
@@ -191,13 +185,13 @@ class CameraInfoYaml {
         depth += bracket_balance(content);
         if (depth < 0) yaml.fail(number, "unbalanced ']' in the list of \"" + pending.key + "\"");
         if (depth == 0) yaml.add(std::move(pending));
-        continue;
+        return;
       }
       const std::size_t indent = content.find_first_not_of(" \t");
-      if (indent == std::string::npos) continue;  // blank or comment only
+      if (indent == std::string::npos) return;  // blank or comment only
       if (content.find('\t') < indent) yaml.fail(number, "a tab in the indentation (YAML allows spaces only)");
       const std::string body = trim(content.substr(indent));
-      if (indent == 0 && (body == "---" || body.front() == '%')) continue;  // document start, directive
+      if (indent == 0 && (body == "---" || body.front() == '%')) return;  // document start, directive
 
       YamlLine line;
       line.line = number;
@@ -214,10 +208,10 @@ class CameraInfoYaml {
       if (depth < 0) yaml.fail(number, "unbalanced ']' in the list of \"" + line.key + "\"");
       if (depth > 0) {
         pending = std::move(line);
-        continue;
+        return;
       }
       yaml.add(std::move(line));
-    }
+    });
     if (depth > 0) yaml.fail(pending.line, "the list '[' of \"" + pending.key + "\" is never closed with ']'");
     return yaml;
   }
@@ -412,20 +406,14 @@ class CameraInfoYaml {
 /// True when a line of `text` (leading blanks allowed) is a `camera_matrix:` key.
 inline bool has_camera_matrix_key(const std::string& text) {
   static const std::string kKey = "camera_matrix";
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    std::size_t i = text.find_first_not_of(" \t", start);
-    if (start == 0 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) i = 3;
-    if (i < end && text.compare(i, kKey.size(), kKey) == 0) {
-      i += kKey.size();
-      while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
-      if (i < end && text[i] == ':') return true;
-    }
-    start = end + 1;
-  }
-  return false;
+  bool found = false;
+  for_each_line(text, [&found](const std::string& line, int) {
+    std::size_t i = line.find_first_not_of(" \t");
+    if (found || i == std::string::npos || line.compare(i, kKey.size(), kKey) != 0) return;
+    i = line.find_first_not_of(" \t", i + kKey.size());
+    found = i != std::string::npos && line[i] == ':';
+  });
+  return found;
 }
 
 /// read_camera_intrinsics for a ROS CameraInfo YAML file.
@@ -492,14 +480,7 @@ inline PinholeCamerad camera_from_intrinsics_text(const std::string& text, const
   const std::string source = "camera intrinsics file '" + path + "' (plain text)";
   std::vector<double> numbers;
   std::vector<int> lines;  // line of each number
-  std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  int number = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    ++number;
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
+  for_each_line(text, [&](const std::string& line, int number) {
     const std::string content = line.substr(0, line.find('#'));
     std::size_t i = 0;
     while (i < content.size()) {
@@ -514,7 +495,7 @@ inline PinholeCamerad camera_from_intrinsics_text(const std::string& text, const
                                           "numbers: K row-major, then k1 k2 p1 p2 [k3 ...])"));
       lines.push_back(number);
     }
-  }
+  });
   if (numbers.size() < 9) {
     intrinsics_fail(source, 0, "has " + std::to_string(numbers.size()) +
                                    " numbers, expected the 9 of K (row-major 3x3) optionally followed by distortion coefficients");

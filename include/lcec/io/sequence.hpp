@@ -80,14 +80,7 @@ inline std::vector<SequenceEntry> sequence_from_text(const std::string& text, co
   const std::string source = "sequence list '" + path + "'";
   static const char* const kBlanks = " \t\r\v\f";
   std::vector<SequenceEntry> entries;
-  std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  int number = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    ++number;
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
+  for_each_line(text, [&](const std::string& line, int number) {
     std::vector<std::string> fields;
     std::size_t i = 0;
     for (;;) {
@@ -98,7 +91,7 @@ inline std::vector<SequenceEntry> sequence_from_text(const std::string& text, co
       fields.push_back(line.substr(i, field_end - i));
       i = field_end;
     }
-    if (fields.empty()) continue;
+    if (fields.empty()) return;
     if (fields.size() != 2) {
       std::string shown;
       for (const std::string& field : fields) shown += (shown.empty() ? "" : " ") + field;
@@ -106,7 +99,7 @@ inline std::vector<SequenceEntry> sequence_from_text(const std::string& text, co
                         std::to_string(fields.size()) + ": '" + shown + "'");
     }
     entries.push_back({sequence_path(folder, fields[0]), sequence_path(folder, fields[1])});
-  }
+  });
   if (entries.empty()) throw FormatError(source + ": no frames (expected lines 'cloud_file image_file')");
   return entries;
 }
@@ -118,8 +111,7 @@ inline std::vector<SequenceEntry> sequence_from_text(const std::string& text, co
 inline std::vector<SequenceEntry> read_sequence_list(const std::string& path) {
   const std::string text = detail::read_text_file(path, "sequence list");
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-  const std::size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  const std::size_t first = text.find_first_not_of(" \t\r\n\v\f", start);
+  const std::size_t first = text.find_first_not_of(" \t\r\n\v\f", detail::utf8_bom_length(text));
   if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) return detail::sequence_from_json(text, path, folder);
   return detail::sequence_from_text(text, path, folder);
 }

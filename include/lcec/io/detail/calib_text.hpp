@@ -47,15 +47,7 @@ class CalibText {
   static CalibText parse(const std::string& text, const std::string& source) {
     CalibText result;
     result.source_ = source;
-    std::size_t line_start = 0;
-    int line_number = 0;
-    while (line_start < text.size()) {
-      std::size_t line_end = text.find('\n', line_start);
-      if (line_end == std::string::npos) line_end = text.size();
-      ++line_number;
-      result.add_line(text.substr(line_start, line_end - line_start), line_number);
-      line_start = line_end + 1;
-    }
+    for_each_line(text, [&result](const std::string& line, int number) { result.add_line(line, number); });
     return result;
   }
 

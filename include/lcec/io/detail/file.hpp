@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <string_view>
 #include <sys/stat.h>
 #include <vector>
 
@@ -39,6 +40,23 @@ inline std::vector<std::uint8_t> read_file_bytes(const std::string& path, const 
     throw IoError(what + " '" + path + "': read failed after " + std::to_string(in.gcount()) + " of " + std::to_string(size) + " bytes");
   }
   return bytes;
+}
+
+/// 3 when `text` starts with a UTF-8 byte-order mark, else 0.
+inline std::size_t utf8_bom_length(std::string_view text) { return text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0; }
+
+/// Calls visit(line, number) for each '\n'-separated line of `text`, numbered from 1, after
+/// a UTF-8 byte-order mark (the '\n' is not part of the line; a '\r' before it is).
+template <class Visit>
+void for_each_line(const std::string& text, Visit&& visit) {
+  std::size_t start = utf8_bom_length(text);
+  int number = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    visit(text.substr(start, end - start), ++number);
+    start = end + 1;
+  }
 }
 
 /// A file's content as text (see read_file_bytes for the errors).

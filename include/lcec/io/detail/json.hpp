@@ -212,7 +212,7 @@ class JsonParser {
   JsonParser(std::string_view text, const std::string& source, int max_depth) : text_(text), source_(source), max_depth_(max_depth) {}
 
   JsonValue parse_document() {
-    if (text_.size() >= 3 && text_.compare(0, 3, "\xEF\xBB\xBF") == 0) pos_ = 3;
+    pos_ = utf8_bom_length(text_);
     JsonValue root = parse_value(0);
     skip_whitespace();
     if (pos_ < text_.size()) fail("unexpected " + describe(pos_) + " after the top-level value");
