@@ -511,6 +511,9 @@ Source sequence_source(const Args& args) {
   const std::vector<std::size_t> selected = select_frames(list.size(), args.frames, args.sequence);
   Source source;
   source.description = "sequence '" + args.sequence + "', " + std::to_string(selected.size()) + " of " + std::to_string(list.size()) + " frames";
+  const auto posed = std::count_if(selected.begin(), selected.end(), [&list](std::size_t i) { return list[i].T_world_lidar.has_value(); });
+  // Read and checked so that a list with poses works today; sweep accumulation will use them.
+  if (posed > 0) source.description += " (" + std::to_string(posed) + " with a pose, not used by the calibration yet)";
   // The image decides the size (the intrinsics file may not state one).
   const lcec::ImageInfo info = lcec::read_image_info(list[selected[0]].image);
   source.camera = lcec::read_camera_intrinsics(args.intrinsics, info.width, info.height);

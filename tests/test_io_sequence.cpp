@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -372,7 +373,35 @@ void check_entries(const std::vector<SequenceEntry>& entries, const std::vector<
     CAPTURE(i);
     CHECK(entries[i].cloud == expected[i].cloud);
     CHECK(entries[i].image == expected[i].image);
+    CHECK(!entries[i].T_world_lidar);
   }
+}
+
+/// The pose of the pose tests: a rotation of 30 deg about z, translation (1.5, -2, 0.25).
+lcec::Isometry3d test_pose() {
+  lcec::Isometry3d T = lcec::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(30.0 * 3.14159265358979323846 / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(1.5, -2.0, 0.25);
+  return T;
+}
+
+/// The first `rows` rows of `T`, row-major, separated by `separator`, with 17 significant digits.
+std::string pose_numbers(const lcec::Isometry3d& T, int rows, const std::string& separator) {
+  std::string out;
+  char buffer[40];
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      std::snprintf(buffer, sizeof buffer, "%.17g", T.matrix()(r, c));
+      out += (out.empty() ? "" : separator) + buffer;
+    }
+  }
+  return out;
+}
+
+void check_pose(const SequenceEntry& entry, const lcec::Isometry3d& expected) {
+  REQUIRE(entry.T_world_lidar.has_value());
+  // isometry_from_matrix projects the rotation onto SO(3): exact to rounding.
+  CHECK((entry.T_world_lidar->matrix() - expected.matrix()).cwiseAbs().maxCoeff() <= 1e-15);
 }
 
 }  // namespace
@@ -416,7 +445,8 @@ TEST_CASE("sequence: bad text lists name the file and the line") {
 
   write_text(path, "a.pcd a.png\n# one field next\nb.pcd\n");
   std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_sequence_list(path); });
-  CHECK(contains(message, "sequence list '" + path + "': line 3: expected 2 fields 'cloud image' (paths without spaces), got 1: 'b.pcd'"));
+  CHECK(contains(message, "sequence list '" + path + "': line 3: expected 2 fields 'cloud image' (paths without spaces), or 14 / 18 with"));
+  CHECK(contains(message, "got 1: 'b.pcd'"));
 
   write_text(path, "a.pcd a.png c.png\n");
   message = message_of<lcec::FormatError>([&] { (void)lcec::read_sequence_list(path); });
@@ -432,6 +462,76 @@ TEST_CASE("sequence: bad text lists name the file and the line") {
   const std::string missing = folder + "/missing.txt";
   message = message_of<lcec::IoError>([&] { (void)lcec::read_sequence_list(missing); });
   CHECK(contains(message, "sequence list '" + missing + "': cannot open"));
+}
+
+TEST_CASE("sequence: a text list may give each frame's pose, 3x4 or 4x4 row-major") {
+  const std::string folder = list_folder();
+  const std::string path = folder + "/posed.txt";
+  const lcec::Isometry3d T = test_pose();
+  write_text(path, "a.pcd a.png " + pose_numbers(T, 3, " ") + "\n" +  //
+                       "b.pcd b.png\t" + pose_numbers(T, 4, "\t") + "  # 4x4\n" +  //
+                       "c.pcd c.png\n");
+  const std::vector<SequenceEntry> entries = lcec::read_sequence_list(path);
+  REQUIRE(entries.size() == 3);
+  check_pose(entries[0], T);
+  check_pose(entries[1], T);
+  CHECK(entries[1].image == folder + "/b.png");
+  CHECK(!entries[2].T_world_lidar);
+
+  struct Case {
+    std::string line;
+    std::string part;
+  };
+  const std::string rigid = pose_numbers(T, 3, " ");
+  const std::vector<Case> cases = {
+      {"a.pcd a.png 1 0 0", "line 1: expected 2 fields 'cloud image' (paths without spaces), or 14 / 18 with a 3x4 / 4x4 pose, got 5"},
+      {"a.pcd a.png 1 0 x 0 0 1 0 0 0 0 1 0", "line 1: pose value 3 'x' is not a finite number"},
+      {"a.pcd a.png 1 0 0 nan 0 1 0 0 0 0 1 0", "line 1: pose value 4 'nan' is not a finite number"},
+      {"a.pcd a.png 2 0 0 0 0 2 0 0 0 0 2 0", "line 1: pose: the 3x3 rotation part is not a rotation matrix"},
+      {"a.pcd a.png 1 0 0 0 0 -1 0 0 0 0 1 0", "line 1: pose: the 3x3 rotation part is not a rotation matrix"},  // a reflection
+      {"a.pcd a.png " + rigid + " 0 0 1 1", "line 1: pose: last row of the 4x4 transform must be 0 0 0 1"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.line);
+    write_text(path, c.line + "\n");
+    const std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_sequence_list(path); });
+    CHECK(contains(message, "sequence list '" + path + "': " + c.part));
+  }
+}
+
+TEST_CASE("sequence: a JSON frame's \"pose\", flat or as rows") {
+  const std::string folder = list_folder();
+  const std::string path = folder + "/posed.json";
+  const lcec::Isometry3d T = test_pose();
+  const std::string rows = "[[" + pose_numbers(T, 1, ", ") + "], [" +
+                           pose_numbers(T, 2, ", ").substr(pose_numbers(T, 1, ", ").size() + 2) + "], [" +
+                           pose_numbers(T, 3, ", ").substr(pose_numbers(T, 2, ", ").size() + 2) + "]]";
+  write_text(path, "[{\"cloud\": \"a.pcd\", \"image\": \"a.png\", \"pose\": [" + pose_numbers(T, 4, ", ") + "]},\n" +
+                       " {\"cloud\": \"b.pcd\", \"image\": \"b.png\", \"pose\": " + rows + "},\n" +
+                       " {\"cloud\": \"c.pcd\", \"image\": \"c.png\"}]\n");
+  const std::vector<SequenceEntry> entries = lcec::read_sequence_list(path);
+  REQUIRE(entries.size() == 3);
+  check_pose(entries[0], T);
+  check_pose(entries[1], T);
+  CHECK(!entries[2].T_world_lidar);
+
+  struct Case {
+    std::string pose;
+    std::string part;
+  };
+  const std::vector<Case> cases = {
+      {"[1, 0, 0]", "'[0].pose': expected 12 or 16 numbers (row-major) or a 3x4 / 4x4 matrix, got 1x3"},
+      {"[[1, 0, 0], [0, 1, 0], [0, 0, 1]]", "'[0].pose': expected 12 or 16 numbers (row-major) or a 3x4 / 4x4 matrix, got 3x3"},
+      {"\"identity\"", "'[0].pose': expected an array, got a string"},
+      {"[2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0]", "'[0].pose': the 3x3 rotation part is not a rotation matrix"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.pose);
+    write_text(path, "[{\"cloud\": \"a.pcd\", \"image\": \"a.png\", \"pose\": " + c.pose + "}]");
+    const std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_sequence_list(path); });
+    CHECK(contains(message, path));
+    CHECK(contains(message, c.part));
+  }
 }
 
 TEST_CASE("sequence: JSON lists, bare array or {\"frames\": [...]}") {
