@@ -501,6 +501,16 @@ TEST_CASE("KITTI raw calibration: bad files name the file and the problem") {
     CHECK_MESSAGE(contains(message, bad.string()), message);
     CHECK_MESSAGE(contains(message, "not a rotation matrix"), message);
   }
+  SUBCASE("a huge translation that overflows when composed with R_rect_00") {
+    // Both files are valid on their own: a 45 deg R_rect_00 turns (1.7e308, 1.7e308, 0) into
+    // (0, 2.4e308 = inf, 0).
+    write_text(bad, replace_line(cam_text, "R_rect_00", "R_rect_00: 0.7071067811865476 -0.7071067811865476 0 0.7071067811865476 0.7071067811865476 0 0 0 1"));
+    const fs::path bad_velo = dir / "calib_bad_velo.txt";
+    write_text(bad_velo, replace_line(velo_text, "T", "T: 1.7e308 1.7e308 0"));
+    const std::string message = message_of<lcec::FormatError>([&] { lcec::read_kitti_raw_calibration(bad.string(), bad_velo.string()); });
+    CHECK_MESSAGE(contains(message, bad.string()), message);
+    CHECK_MESSAGE(contains(message, "transform composed from the file's matrices is not finite"), message);
+  }
   SUBCASE("a projection whose left block is not K") {
     write_text(bad, replace_line(cam_text, "P_rect_02", "P_rect_02: 700 0 600 0 5 700 170 0 0 0 1 0"));
     const std::string message = message_of<lcec::FormatError>([&] { lcec::read_kitti_raw_calibration(bad.string(), good_velo.string()); });

@@ -528,6 +528,39 @@ TEST_CASE("pcd: bad files raise IoError or FormatError naming the file and the p
                  "line 12: 'two' is not a number");
     expect_error("comma_ascii.pcd", pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 1, "ascii") + "1,5 2 3\n", false, "'1,5' is not a number");
   }
+  SUBCASE("values beyond float's range (ascii, and F 8 binary)") {
+    expect_error("huge_ascii.pcd", pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 2, "ascii") + "1 2 3\n1 1e39 3\n", false,
+                 "line 13: value 1e+39 is outside the float range");
+    std::string file = pcd_header("x y z", "8 8 8", "F F F", "1 1 1", 2, "binary");
+    const double values[6] = {1, 2, 3, 4, -1e300, 6};
+    file.append(reinterpret_cast<const char*>(values), sizeof values);
+    expect_error("huge_binary.pcd", file, false, "point 1: value -1e+300 is outside the float range");
+    // NaN stays NaN: organised clouds mark missing returns with it.
+    std::string with_nan = pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 1, "ascii") + "nan 2 3\n";
+    write_bytes(tmp_path("nan_ascii.pcd"), with_nan);
+    const std::vector<lcec::PointXYZI> cloud = lcec::read_pcd(tmp_path("nan_ascii.pcd"));
+    REQUIRE(cloud.size() == 1);
+    CHECK(std::isnan(cloud[0].x));
+    // Just below float's limit rounds to FLT_MAX and reads.
+    write_bytes(tmp_path("max_ascii.pcd"), pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 1, "ascii") + "3.4028235e+38 -3.40282356e38 0\n");
+    const std::vector<lcec::PointXYZI> edge = lcec::read_pcd(tmp_path("max_ascii.pcd"));
+    REQUIRE(edge.size() == 1);
+    CHECK(edge[0].x == std::numeric_limits<float>::max());
+    CHECK(edge[0].y == -std::numeric_limits<float>::max());
+  }
+  SUBCASE("COUNTs asking for more values per line than the data has bytes (ascii)") {
+    // 100 fields of the largest COUNT ask for 10^8 values (800 MB) per data line; this used to
+    // be allocated before any data was read.
+    std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1";
+    for (int f = 0; f < 100; ++f) {
+      fields += " extra" + std::to_string(f);
+      sizes += " 4";
+      types += " F";
+      counts += " 1048576";
+    }
+    expect_error("count_ascii.pcd", pcd_header(fields, sizes, types, counts, 1, "ascii") + "1 2 3\n", false,
+                 "the header's COUNTs make 104857603 values per point, but the data has only 6 bytes");
+  }
   SUBCASE("unknown DATA") {
     expect_error("lzma.pcd", pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 1, "binary_lzma"), false,
                  "unknown DATA 'binary_lzma', expected ascii, binary or binary_compressed");

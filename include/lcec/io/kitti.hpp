@@ -38,6 +38,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/finite.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/io/calibration.hpp"
 #include "lcec/io/detail/calib_text.hpp"
@@ -115,6 +116,10 @@ inline CameraLidarCalibration kitti_calibration_from_projection(const Eigen::Mat
   const Eigen::Vector3d b_camN_cam0 = K.partialPivLu().solve(P.col(3));  // camera 0 -> N offset, rectified frame
   const Isometry3d T_camN_cam0rect = rigid_from_file(Eigen::Matrix3d::Identity(), b_camN_cam0, what + " baseline");
   calibration.T_camera_lidar = T_camN_cam0rect * T_cam0rect_velo;
+  // Each matrix was finite on its own; a huge translation can still overflow when composed.
+  if (!all_finite(calibration.T_camera_lidar.matrix())) {
+    throw FormatError(what + ": the camera <- LiDAR transform composed from the file's matrices is not finite (a translation too large?)");
+  }
   return calibration;
 }
 

@@ -20,8 +20,10 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -116,6 +118,20 @@ inline bool parse_uint64(std::string_view token, std::uint64_t& value) noexcept 
   const char* last = token.data() + token.size();
   const std::from_chars_result result = std::from_chars(token.data(), last, value);
   return result.ec == std::errc() && result.ptr == last && !token.empty();
+}
+
+/// `v` as the float lcec stores; a finite value beyond float's range is a FormatError naming
+/// `where` and `index` ("line 12", "point 7"). NaN and infinities pass: organised clouds mark
+/// missing returns with them.
+inline float pcd_float(double v, const std::string& path, const char* where, std::size_t index) {
+  // The doubles that round to a finite float: below FLT_MAX + half its ulp (2^103).
+  constexpr double kFloatLimit = static_cast<double>(std::numeric_limits<float>::max()) + 0x1p103;
+  if (std::isfinite(v) && !(std::abs(v) < kFloatLimit)) {
+    char number[32];
+    std::snprintf(number, sizeof number, "%.9g", v);
+    pcd_format_error(path, std::string(where) + " " + std::to_string(index) + ": value " + number + " is outside the float range");
+  }
+  return static_cast<float>(v);
 }
 
 /// Reads the header of a PCD file held in `bytes` and checks it (see read_pcd()).
@@ -345,6 +361,12 @@ inline std::vector<PointXYZI> read_pcd(const std::string& path) {
       first_token[f] = tokens_per_line;
       tokens_per_line += header.fields[f].count;
     }
+    // A data line holds each value and a separator: refuse a header whose COUNTs ask for
+    // more values per line than the data has bytes before allocating for them.
+    if (header.points > 0 && tokens_per_line > available / 2 + 1) {
+      detail::pcd_format_error(path, "the header's COUNTs make " + std::to_string(tokens_per_line) + " values per point, but the data has only " +
+                                         std::to_string(available) + " bytes");
+    }
     cloud.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(header.points, available / (2 * tokens_per_line) + 1)));
     std::vector<std::string_view> tokens;
     std::vector<double> values(tokens_per_line);
@@ -371,11 +393,14 @@ inline std::vector<PointXYZI> read_pcd(const std::string& path) {
                                              "' is not a number");
         }
       }
+      const auto value = [&](int field) {
+        return detail::pcd_float(values[first_token[static_cast<std::size_t>(field)]], path, "line", line_number);
+      };
       PointXYZI p;
-      p.x = static_cast<float>(values[first_token[static_cast<std::size_t>(ix)]]);
-      p.y = static_cast<float>(values[first_token[static_cast<std::size_t>(iy)]]);
-      p.z = static_cast<float>(values[first_token[static_cast<std::size_t>(iz)]]);
-      if (ii >= 0) p.intensity = static_cast<float>(values[first_token[static_cast<std::size_t>(ii)]]);
+      p.x = value(ix);
+      p.y = value(iy);
+      p.z = value(iz);
+      if (ii >= 0) p.intensity = value(ii);
       cloud.push_back(p);
     }
     if (cloud.size() != header.points) {
@@ -445,11 +470,15 @@ inline std::vector<PointXYZI> read_pcd(const std::string& path) {
                                       ii >= 0 ? &header.fields[static_cast<std::size_t>(ii)] : nullptr};
   cloud.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    const auto value = [&](int k) {
+      const double v = detail::pcd_value(base[k] + i * step[k], used[k]->type, used[k]->size);
+      return detail::pcd_float(v, path, "point", i);
+    };
     PointXYZI& p = cloud[i];
-    p.x = static_cast<float>(detail::pcd_value(base[0] + i * step[0], used[0]->type, used[0]->size));
-    p.y = static_cast<float>(detail::pcd_value(base[1] + i * step[1], used[1]->type, used[1]->size));
-    p.z = static_cast<float>(detail::pcd_value(base[2] + i * step[2], used[2]->type, used[2]->size));
-    if (ii >= 0) p.intensity = static_cast<float>(detail::pcd_value(base[3] + i * step[3], used[3]->type, used[3]->size));
+    p.x = value(0);
+    p.y = value(1);
+    p.z = value(2);
+    if (ii >= 0) p.intensity = value(3);
   }
   return cloud;
 }
