@@ -210,6 +210,8 @@ FrameSlice parse_frames(const std::string& text) {
   if (!parts[0].empty()) slice.begin = parse_integer("--frames", parts[0], 0, kMax);
   if (!parts[1].empty()) slice.end = parse_integer("--frames", parts[1], 0, kMax);
   if (parts.size() == 3 && !parts[2].empty()) slice.step = parse_integer("--frames", parts[2], 1, kMax);
+  // Empty whatever the data (indices are non-negative): a usage error, not an input error.
+  if (slice.begin && slice.end && *slice.begin >= *slice.end) throw UsageError("--frames: '" + text + "' selects no frame (a >= b)");
   return slice;
 }
 
@@ -326,8 +328,9 @@ Args parse_args(int argc, char** argv) {
   if (has("--initial")) args.initial = parse_initial(given["--initial"]);
   if (has("--initial-error")) {
     const std::vector<double> v = parse_numbers("--initial-error", given["--initial-error"]);
-    if (v.size() != 2 || v[0] < 0 || v[1] < 0) {
-      throw UsageError("--initial-error: expected two numbers >= 0, \"deg m\", got '" + given["--initial-error"] + "'");
+    // An angle is at most 180 deg; an offset beyond 1 km is no calibration start.
+    if (v.size() != 2 || !(v[0] >= 0 && v[0] <= 180) || !(v[1] >= 0 && v[1] <= 1000)) {
+      throw UsageError("--initial-error: expected \"deg m\" with 0 <= deg <= 180 and 0 <= m <= 1000, got '" + given["--initial-error"] + "'");
     }
     if ((args.source == "pcd" || args.source == "sequence") && args.extrinsics.empty()) {
       throw UsageError("--initial-error needs ground truth: give --extrinsics with --" + args.source);

@@ -100,6 +100,10 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   lcec_add_cli_test(cli_missing_value 2 "--threads needs a value" --threads)
   lcec_add_cli_test(cli_output_is_file 2 "--output: .*is an existing file" --output ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
   lcec_add_cli_test(cli_help 0 "usage: lcec-calibrate" --help)
+  lcec_add_cli_test(cli_empty_frames 2 "--frames: '5:2' selects no frame" --kitti-raw /nonexistent --frames 5:2)
+  lcec_add_cli_test(cli_huge_initial_error 2 "--initial-error: expected \"deg m\" with 0 <= deg <= 180" --initial-error "1e308 1e308")
+  # The README's demo end to end: success and within 0.1 deg / 0.02 m (measured 0.076 deg / 0.0118 m).
+  lcec_add_cli_test(cli_demo_success 0 "status: success.*e_r 0\\.0[0-9]+ deg .*e_t 0\\.0[01][0-9]+ m" --quiet --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/demo)
   # The monitor at the synthetic truth, and 1 deg / 10 cm off it (4 scenes: ~10 s each).
   lcec_add_cli_test(cli_check_calibrated 0 "check: calibrated after 4 frames" --check --scenes 4 --quiet --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/check)
   lcec_add_cli_test(cli_check_drifted 3 "check: drifted after 4 frames" --check --scenes 4 --initial-error "1 0.1" --seed 3 --quiet
