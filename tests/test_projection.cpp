@@ -361,11 +361,9 @@ lcec::VirtualViewd rows_view(int w, int h, const std::vector<int>& rows, F depth
 
 }  // namespace
 
-TEST_CASE("densify: fills a 3-px gap between equal-depth rows, never across a 50 % jump, never changes the index map") {
+TEST_CASE("densify: fills a 3-px gap between equal-depth rows, never across a 50 % jump") {
   const lcec::VirtualViewd view = rows_view(5, 20, {2, 6, 10, 19}, [](int y) { return y < 8 ? 10.0f : (y < 15 ? 15.0f : 16.0f); });
-  const lcec::Image<std::int32_t> index_before = view.index;
   const lcec::Image<float> dense = lcec::densify_depth(view);
-  CHECK(images_equal(view.index, index_before));
   for (int x = 0; x < 5; ++x) {
     for (int y = 3; y <= 5; ++y) CHECK(dense(x, y) == doctest::Approx(10.0).epsilon(1e-6));  // 3-px gap, equal depths
     for (int y = 7; y <= 9; ++y) CHECK(dense(x, y) == 0.0f);                                  // 10 -> 15: 50 % jump

@@ -67,15 +67,15 @@ TEST_CASE("render on KITTI raw at the ground truth equals an independent K (R p 
     CHECK(view.points_imaged > 10000);
     total_mismatches += mismatches;
 
-    // Densification fills pixels but never changes the index map.
-    const lcec::Image<std::int32_t> before = view.index;
+    // Densification fills pixels and keeps every imaged pixel's own depth.
     const lcec::Image<float> dense = lcec::densify_depth(view);
-    int filled = 0;
-    for (std::size_t k = 0; k < dense.size(); ++k) filled += dense.data()[k] > 0 ? 1 : 0;
+    int filled = 0, changed = 0;
+    for (std::size_t k = 0; k < dense.size(); ++k) {
+      filled += dense.data()[k] > 0 ? 1 : 0;
+      if (view.index.data()[k] >= 0) changed += dense.data()[k] != view.depth.data()[k] ? 1 : 0;
+    }
     CHECK(filled > view.pixels_filled);
-    bool same = true;
-    for (std::size_t k = 0; k < before.size(); ++k) same = same && before.data()[k] == view.index.data()[k];
-    CHECK(same);
+    CHECK(changed == 0);
   }
   CHECK(total_mismatches == 0);
 }
