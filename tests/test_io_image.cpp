@@ -1,5 +1,6 @@
 // Image files: PNG round trips, the float -> 8-bit mapping, 16-bit PNGs (built by hand
-// below, since stb_image_write only writes 8-bit), real camera frames, and bad input.
+// below, since stb_image_write only writes 8-bit), PGM / PPM, JPEG, the limits, real camera
+// frames, and bad input (including the hostile files of issue 16).
 
 #include <doctest/doctest.h>
 
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "lcec/io/image_io.hpp"
+#include "lcec/io/detail/image_formats.hpp"
 #include "test_data.hpp"
 #include "test_helpers.hpp"
 
@@ -407,7 +409,7 @@ TEST_CASE("a missing file is an IoError naming the path") {
   CHECK(contains(message, "directory"));
 }
 
-TEST_CASE("bytes that are not an image are a FormatError naming the path and stb's reason") {
+TEST_CASE("bytes that are not an image are a FormatError naming the path and the reason") {
   SUBCASE("a text file renamed .png") {
     const std::string path = tmp_path("text.png");
     const std::string text = "this is a text file, not a picture\n";
@@ -421,8 +423,7 @@ TEST_CASE("bytes that are not an image are a FormatError naming the path and stb
         if (reader == 3) (void)lcec::read_image_info(path);
       });
       CHECK(contains(message, path));
-      CHECK(contains(message, "not a decodable image"));
-      CHECK(contains(message, "stb_image: unknown image type"));
+      CHECK(contains(message, "not a PNG, JPEG or binary PGM/PPM file"));
     }
   }
   SUBCASE("an empty file") {
@@ -472,7 +473,8 @@ TEST_CASE("real data: the first 100 bytes of a KITTI PNG are a FormatError") {
   write_bytes(path, bytes);
   const std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path); });
   CHECK(contains(message, path));
-  CHECK(contains(message, "stb_image: "));
+  // 100 bytes cannot hold 1242x375 pixels: the limits refuse it before stb decodes.
+  CHECK(contains(message, "most of its pixels cannot be in the file"));
   MESSAGE("truncated KITTI PNG: " << message);
 }
 
@@ -489,4 +491,218 @@ TEST_CASE("write_png into a missing directory is an IoError naming the path") {
   // A directory in place of the file.
   message = message_of<lcec::IoError>([&] { lcec::write_png(LCEC_TEST_TMP_DIR, pattern_rgb(4, 4)); });
   CHECK(contains(message, LCEC_TEST_TMP_DIR));
+}
+
+namespace {
+
+// A binary PGM (1 channel) or PPM (3 channels) of `samples`, 2 bytes big-endian when
+// maxval > 255; `header_extra` goes between the magic number and the width (comments).
+std::vector<std::uint8_t> encode_pnm(int width, int height, int channels, int maxval, const std::vector<std::uint16_t>& samples,
+                                     const std::string& header_extra = " ") {
+  const std::string header = std::string(channels == 1 ? "P5" : "P6") + header_extra + std::to_string(width) + " " + std::to_string(height) +
+                             "\n" + std::to_string(maxval) + "\n";
+  std::vector<std::uint8_t> bytes(header.begin(), header.end());
+  for (std::uint16_t v : samples) {
+    if (maxval > 255) bytes.push_back(static_cast<std::uint8_t>(v >> 8));
+    bytes.push_back(static_cast<std::uint8_t>(v & 0xFF));
+  }
+  return bytes;
+}
+
+// Every reader's FormatError message for `path` (read_image_u16 is left out for 8-bit files).
+std::vector<std::string> format_errors_of_all_readers(const std::string& path) {
+  std::vector<std::string> messages;
+  messages.push_back(message_of<lcec::FormatError>([&] { (void)lcec::read_image_info(path); }));
+  messages.push_back(message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path); }));
+  messages.push_back(message_of<lcec::FormatError>([&] { (void)lcec::read_image_grey(path); }));
+  messages.push_back(message_of<lcec::FormatError>([&] { (void)lcec::read_image_u16(path); }));
+  return messages;
+}
+
+void append_to_vector(void* context, void* data, int size) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+  const auto* begin = static_cast<const std::uint8_t*>(data);
+  out->insert(out->end(), begin, begin + size);
+}
+
+}  // namespace
+
+TEST_CASE("PGM and PPM, 8 and 16 bit, decode exactly; 16-bit samples come as stored or scaled by 255 / maxval") {
+  const int width = 7, height = 5;
+  for (int channels : {1, 3}) {
+    for (int maxval : {255, 1023, 65535}) {
+      CAPTURE(channels);
+      CAPTURE(maxval);
+      std::vector<std::uint16_t> samples;
+      for (int i = 0; i < width * height * channels; ++i) samples.push_back(static_cast<std::uint16_t>((i * 7919 + 3) % (maxval + 1)));
+      samples[0] = 0;
+      samples[1] = static_cast<std::uint16_t>(maxval);
+      const std::string path = tmp_path("pnm_" + std::to_string(channels) + "_" + std::to_string(maxval) + ".pnm");
+      write_bytes(path, encode_pnm(width, height, channels, maxval, samples, " # a comment\n "));
+
+      const lcec::ImageInfo info = lcec::read_image_info(path);
+      CHECK(info.width == width);
+      CHECK(info.height == height);
+      CHECK(info.channels == channels);
+      CHECK(info.bits_per_channel == (maxval > 255 ? 16 : 8));
+
+      const auto level = [&](std::size_t i) { return static_cast<int>(std::lround(255.0 * samples[i] / maxval)); };
+      const lcec::Image<lcec::Rgb8> rgb = lcec::read_image_rgb(path);
+      const lcec::Image<std::uint8_t> grey = lcec::read_image_grey(path);
+      REQUIRE(rgb.width() == width);
+      REQUIRE(grey.height() == height);
+      for (int p = 0; p < width * height; ++p) {
+        const auto i = static_cast<std::size_t>(p * channels);
+        const lcec::Rgb8 got = rgb.data()[p];
+        const lcec::Rgb8 expected = channels == 1 ? lcec::Rgb8{static_cast<std::uint8_t>(level(i)), static_cast<std::uint8_t>(level(i)),
+                                                                static_cast<std::uint8_t>(level(i))}
+                                                  : lcec::Rgb8{static_cast<std::uint8_t>(level(i)), static_cast<std::uint8_t>(level(i + 1)),
+                                                                static_cast<std::uint8_t>(level(i + 2))};
+        INFO("pixel " << p);
+        CHECK(got == expected);
+        CHECK(std::abs(grey.data()[p] - lcec::luma(expected)) <= 0.5f + 1e-3f);
+      }
+      if (maxval > 255) {
+        const lcec::Image<std::uint16_t> raw = lcec::read_image_u16(path);
+        REQUIRE(raw.channels() == channels);
+        for (std::size_t i = 0; i < samples.size(); ++i) CHECK(raw.data()[i] == samples[i]);
+      } else {
+        CHECK(contains(message_of<lcec::FormatError>([&] { (void)lcec::read_image_u16(path); }), "8-bit"));
+      }
+    }
+  }
+}
+
+TEST_CASE("issue 16 item 1: a large 16-bit PGM decodes through every reader (stb's PNM path read past its buffer)") {
+  const int width = 640, height = 480;
+  std::vector<std::uint16_t> samples(static_cast<std::size_t>(width * height));
+  for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = static_cast<std::uint16_t>(i * 37);
+  const std::string path = tmp_path("grey16_large.pgm");
+  write_bytes(path, encode_pnm(width, height, 1, 65535, samples));
+  const lcec::Image<lcec::Rgb8> rgb = lcec::read_image_rgb(path);
+  REQUIRE(rgb.width() == width);
+  CHECK(rgb(639, 479).r == static_cast<std::uint8_t>(std::lround(samples.back() / 257.0)));
+  CHECK(lcec::read_image_u16(path)(639, 479) == samples.back());
+}
+
+TEST_CASE("bad PGM / PPM files are FormatErrors naming the file and the problem") {
+  const std::vector<std::uint16_t> four = {1, 2, 3, 4};
+  struct Case {
+    const char* name;
+    std::vector<std::uint8_t> bytes;
+    const char* expected;
+  };
+  const auto text = [](const std::string& value) { return std::vector<std::uint8_t>(value.begin(), value.end()); };
+  std::vector<std::uint8_t> truncated = encode_pnm(2, 2, 1, 255, four);
+  truncated.pop_back();
+  std::vector<std::uint8_t> truncated16 = encode_pnm(2, 2, 1, 65535, four);
+  truncated16.pop_back();
+  const std::vector<Case> cases = {
+      {"truncated raster", truncated, "truncated PGM/PPM"},
+      {"truncated 16-bit raster", truncated16, "needs 8 bytes of pixels, the file has 7"},
+      {"sample above maxval", encode_pnm(2, 2, 1, 3, four), "above the maxval 3"},
+      {"zero width", text("P5 0 2 255\n1234"), "width is 0"},
+      {"huge width", text("P5 99999999999999999999 2 255\n"), "width above"},
+      {"maxval above 65535", text("P5 1 1 65536\n12"), "maxval above 65535"},
+      {"missing height", text("P6 4\n"), "expected the height"},
+      {"no whitespace after maxval", text("P5 1 1 255"), "one whitespace byte after the maxval"},
+      {"ascii PGM", text("P2 1 1 255\n7\n"), "only binary P5 / P6"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.name);
+    const std::string path = tmp_path("bad.pnm");
+    write_bytes(path, c.bytes);
+    std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path); });
+    CHECK(contains(message, path));
+    CHECK_MESSAGE(contains(message, c.expected), message);
+  }
+}
+
+TEST_CASE("a JPEG written by stb decodes; one whose Huffman table has more than 256 codes is refused before stb sees it") {
+  const lcec::Image<lcec::Rgb8> pattern = pattern_rgb(48, 32);
+  std::vector<std::uint8_t> jpeg;
+  REQUIRE(stbi_write_jpg_to_func(&append_to_vector, &jpeg, 48, 32, 3, pattern.data(), 95) != 0);
+  const std::string path = tmp_path("pattern.jpg");
+  write_bytes(path, jpeg);
+  const lcec::ImageInfo info = lcec::read_image_info(path);
+  CHECK(info.width == 48);
+  CHECK(info.height == 32);
+  const lcec::Image<lcec::Rgb8> decoded = lcec::read_image_rgb(path);
+  REQUIRE(decoded.width() == 48);
+  double sum_abs = 0.0;
+  for (std::size_t i = 0; i < decoded.size(); ++i) sum_abs += std::abs(decoded.data()[i].g - pattern.data()[i].g);
+  CHECK(sum_abs / static_cast<double>(decoded.size()) < 12.0);  // lossy at quality 95, but the same picture
+
+  // Issue 16 item 2: SOI, a DHT of 300 codes, EOI (stb_image 2.27 writes past its tables).
+  std::vector<std::uint8_t> hostile = {0xFF, 0xD8, 0xFF, 0xC4};
+  const std::size_t length = 2 + 17 + 300;
+  hostile.push_back(static_cast<std::uint8_t>(length >> 8));
+  hostile.push_back(static_cast<std::uint8_t>(length & 0xFF));
+  hostile.push_back(0x00);  // DC table 0
+  for (int i = 0; i < 16; ++i) hostile.push_back(i < 15 ? 20 : 0);
+  hostile.insert(hostile.end(), 300, 0x01);
+  hostile.insert(hostile.end(), {0xFF, 0xD9});
+  const std::string bad_path = tmp_path("dht300.jpg");
+  write_bytes(bad_path, hostile);
+  for (const std::string& message : format_errors_of_all_readers(bad_path)) {
+    CHECK(contains(message, bad_path));
+    CHECK(contains(message, "Huffman table of 300 codes"));
+  }
+  // A segment with a table class of 2 is refused as well.
+  hostile[6] = 0x20;
+  write_bytes(bad_path, hostile);
+  CHECK(contains(message_of<lcec::FormatError>([&] { (void)lcec::read_image_info(bad_path); }), "Huffman table class 2"));
+}
+
+TEST_CASE("formats lcec does not read (TGA, BMP, GIF) are refused before decoding") {
+  // Issue 16 item 3: a 46-byte TGA whose header says 17994x17993 (stb decoded 5.7 GB of zeros).
+  std::vector<std::uint8_t> tga(46, 0);
+  tga[2] = 2;  // uncompressed true colour
+  tga[12] = 0x4A, tga[13] = 0x46;  // width 17994
+  tga[14] = 0x49, tga[15] = 0x46;  // height 17993
+  tga[16] = 24;
+  const std::string text_bmp = "BM this is a bitmap header";
+  const std::string text_gif = "GIF89a....";
+  for (const auto& bytes : {tga, std::vector<std::uint8_t>(text_bmp.begin(), text_bmp.end()), std::vector<std::uint8_t>(text_gif.begin(), text_gif.end())}) {
+    const std::string path = tmp_path("other_format.img");
+    write_bytes(path, bytes);
+    for (const std::string& message : format_errors_of_all_readers(path)) {
+      CHECK(contains(message, path));
+      CHECK(contains(message, "not a PNG, JPEG or binary PGM/PPM file"));
+    }
+  }
+}
+
+TEST_CASE("ImageLimits: more pixels than max_pixels, or a header claiming far more pixels than the file holds, is refused") {
+  const std::string path = tmp_path("limits.png");
+  lcec::write_png(path, pattern_rgb(64, 64));
+  lcec::ImageLimits small;
+  small.max_pixels = 4095;
+  std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path, small); });
+  CHECK(contains(message, path));
+  CHECK(contains(message, "64x64 = 4096 pixels, more than ImageLimits::max_pixels = 4095"));
+  small.max_pixels = 4096;
+  CHECK(lcec::read_image_grey(path, small).width() == 64);
+
+  // A PNG header saying 10000 x 10000 grey over an empty stored deflate block: 100 MB from
+  // a file of 68 bytes.
+  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  std::vector<std::uint8_t> header;
+  put_u32_be(header, 10000);
+  put_u32_be(header, 10000);
+  header.insert(header.end(), {8, 0, 0, 0, 0});
+  put_chunk(png, "IHDR", header);
+  put_chunk(png, "IDAT", {0x78, 0x01, 0x01, 0x00, 0x00, 0xFF, 0xFF, 0x00, 0x00, 0x00, 0x01});
+  put_chunk(png, "IEND", {});
+  const std::string huge = tmp_path("claims_10000.png");
+  write_bytes(huge, png);
+  CHECK(lcec::read_image_info(huge).width == 10000);  // the header alone allocates nothing
+  message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(huge); });
+  CHECK(contains(message, huge));
+  CHECK(contains(message, "max_expansion"));
+  CHECK(contains(message, "most of its pixels cannot be in the file"));
+
+  lcec::ImageLimits broken;
+  broken.max_expansion = std::numeric_limits<double>::quiet_NaN();
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { (void)lcec::read_image_rgb(path, broken); }), "ImageLimits"));
 }

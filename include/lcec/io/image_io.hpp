@@ -1,16 +1,24 @@
 #pragma once
 /// \file
-/// Image files: PNG, JPEG and anything else stb_image decodes (BMP, TGA, PSD, GIF's first
-/// frame, HDR, PNM), and PNG output.
+/// Image files: PNG, JPEG and binary PGM / PPM (P5 / P6, 8 and 16 bit) in; PNG out.
 ///
-/// Decoding goes through Debian's libstb-dev, whose libstb.so holds the compiled stb_image
-/// and stb_image_write; this header only includes their declarations (it must not define
-/// STB_IMAGE_IMPLEMENTATION). Link `lcec::io`.
+/// PNG and JPEG are decoded by Debian's libstb-dev, whose libstb.so holds the compiled
+/// stb_image and stb_image_write; this header only includes their declarations (it must not
+/// define STB_IMAGE_IMPLEMENTATION). PGM / PPM are read by lcec itself. Files are recognised
+/// by their first bytes, not their names; no other format reaches a decoder (see
+/// io/detail/image_formats.hpp for why). Link `lcec::io`.
+///
+/// Limits (ImageLimits, checked from the header before any pixel is allocated): at most
+/// 2^27 pixels, and for PNG / JPEG at most 2048 decoded bytes per file byte. Deflate cannot
+/// expand more than 1032:1 and a baseline JPEG about 768:1, so a file claiming more holds
+/// mostly missing pixels, which the decoders would fill with zeros.
 ///
 /// Errors, each naming the file:
 ///  - missing, a directory or unreadable                  -> IoError;
-///  - not an image, truncated, corrupt, wrong bit depth   -> FormatError with stb's reason;
+///  - not PNG / JPEG / PGM / PPM, truncated, corrupt, wrong bit depth, above the limits
+///                                                        -> FormatError with the reason;
 ///  - empty image or unsupported channel count to write   -> InvalidArgument;
+///  - bad ImageLimits                                     -> InvalidArgument;
 ///  - cannot create or write the output file              -> IoError.
 ///
 /// Threads: the calls keep no state of their own. stb's failure reason is thread-local in
@@ -34,6 +42,7 @@
 #include "lcec/core/error.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/io/detail/file.hpp"
+#include "lcec/io/detail/image_formats.hpp"
 
 namespace lcec {
 
@@ -42,7 +51,15 @@ struct ImageInfo {
   int width = 0;             ///< pixels
   int height = 0;            ///< pixels
   int channels = 0;          ///< as stored: 1 grey, 2 grey + alpha, 3 RGB, 4 RGBA
-  int bits_per_channel = 8;  ///< 8, or 16 for 16-bit PNG / PNM files
+  int bits_per_channel = 8;  ///< 8, or 16 for 16-bit PNG / PGM / PPM files
+};
+
+/// What the readers decode, checked from a file's header before any pixel is allocated.
+struct ImageLimits {
+  /// Largest width x height (2^27: e.g. 16384 x 8192; 400 MB as RGB).
+  std::int64_t max_pixels = std::int64_t{1} << 27;
+  /// Largest ratio of decoded bytes to file bytes for PNG and JPEG (see the file comment).
+  double max_expansion = 2048.0;
 };
 
 namespace detail {
@@ -51,17 +68,6 @@ namespace detail {
 struct StbiFree {
   void operator()(void* pixels) const noexcept { stbi_image_free(pixels); }
 };
-
-/// The bytes of an image file, checked to be something stb can be handed (non-empty and
-/// addressable with an int length).
-inline std::vector<std::uint8_t> read_image_file_bytes(const std::string& path, const std::string& what) {
-  std::vector<std::uint8_t> bytes = read_file_bytes(path, what);
-  if (bytes.empty()) throw FormatError(what + " '" + path + "': the file is empty, not an image");
-  if (bytes.size() > static_cast<std::size_t>(INT_MAX)) {
-    throw FormatError(what + " '" + path + "': the file is larger than 2 GiB, more than stb_image can decode");
-  }
-  return bytes;
-}
 
 /// stb's text for the last failure on this thread (never null).
 inline std::string stb_reason() {
@@ -73,33 +79,108 @@ inline FormatError not_an_image(const std::string& what, const std::string& path
   return FormatError(what + " '" + path + "': not a decodable image, or truncated or corrupt (stb_image: " + stb_reason() + ")");
 }
 
-/// Header of an in-memory image file; throws FormatError when stb does not recognise it.
-inline ImageInfo image_info_from_memory(const std::vector<std::uint8_t>& bytes, const std::string& path, const std::string& what) {
-  const int length = static_cast<int>(bytes.size());
+/// An image file's bytes with its format and header, checked as far as a header can be.
+struct ImageFile {
+  std::vector<std::uint8_t> bytes;
+  ImageFormat format = ImageFormat::png;
   ImageInfo info;
-  if (stbi_info_from_memory(bytes.data(), length, &info.width, &info.height, &info.channels) == 0) throw not_an_image(what, path);
-  info.bits_per_channel = stbi_is_16_bit_from_memory(bytes.data(), length) != 0 ? 16 : 8;
-  return info;
-}
-
-/// A decoded 8-bit image: `channels` values per pixel, top row first.
-struct DecodedImage8 {
-  std::unique_ptr<stbi_uc, StbiFree> pixels;
-  int width = 0;
-  int height = 0;
-  int channels = 0;
+  PnmHeader pnm;  ///< PGM / PPM only
+  int length() const { return static_cast<int>(bytes.size()); }
 };
 
-/// Decodes to `desired_channels` (1..4) 8-bit values per pixel; stb converts grey <-> RGB,
-/// drops or adds alpha and reduces 16-bit samples to their high byte.
-inline DecodedImage8 decode_8bit(const std::vector<std::uint8_t>& bytes, int desired_channels, const std::string& path,
-                                 const std::string& what) {
+/// Reads and recognises an image file. Throws IoError (missing, unreadable) or FormatError
+/// (empty, over 2 GiB, not a format lcec reads, a corrupt JPEG table, a bad PNM header).
+inline ImageFile open_image_file(const std::string& path, const std::string& what) {
+  ImageFile file;
+  file.bytes = read_file_bytes(path, what);
+  if (file.bytes.empty()) throw FormatError(what + " '" + path + "': the file is empty, not an image");
+  if (file.bytes.size() > static_cast<std::size_t>(INT_MAX)) {
+    throw FormatError(what + " '" + path + "': the file is larger than 2 GiB, more than stb_image can decode");
+  }
+  file.format = sniff_image_format(file.bytes, path, what);
+  if (file.format == ImageFormat::pnm) {
+    file.pnm = parse_pnm_header(file.bytes, path, what);
+    file.info = ImageInfo{file.pnm.width, file.pnm.height, file.pnm.channels, 8 * file.pnm.bytes_per_sample()};
+    return file;
+  }
+  // stbi_info already reads a JPEG's tables, so they are checked first.
+  if (file.format == ImageFormat::jpeg) check_jpeg_segments(file.bytes, path, what);
+  ImageInfo& info = file.info;
+  if (stbi_info_from_memory(file.bytes.data(), file.length(), &info.width, &info.height, &info.channels) == 0) throw not_an_image(what, path);
+  info.bits_per_channel = stbi_is_16_bit_from_memory(file.bytes.data(), file.length()) != 0 ? 16 : 8;
+  return file;
+}
+
+/// `value` as printf's %g writes it (2048, not 2048.000000).
+inline std::string shortest_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
+/// Throws FormatError when the header asks for more than `limits` allow (InvalidArgument
+/// for limits that are not usable).
+inline void check_image_limits(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
+  if (!(limits.max_pixels >= 1) || !(limits.max_expansion > 0.0) || !std::isfinite(limits.max_expansion)) {
+    throw InvalidArgument(what + " '" + path + "': ImageLimits need max_pixels >= 1 and a finite max_expansion > 0, got " +
+                          std::to_string(limits.max_pixels) + " and " + shortest_text(limits.max_expansion));
+  }
+  const ImageInfo& info = file.info;
+  const std::string size = std::to_string(info.width) + "x" + std::to_string(info.height);
+  if (info.width <= 0 || info.height <= 0) throw FormatError(what + " '" + path + "': the header says " + size + " pixels");
+  const std::int64_t pixels = std::int64_t{info.width} * info.height;
+  if (pixels > limits.max_pixels) {
+    throw FormatError(what + " '" + path + "': the header says " + size + " = " + std::to_string(pixels) +
+                      " pixels, more than ImageLimits::max_pixels = " + std::to_string(limits.max_pixels));
+  }
+  if (file.format == ImageFormat::pnm) return;  // parse_pnm_header found every raster byte in the file
+  const double decoded_bytes = static_cast<double>(pixels) * info.channels * (info.bits_per_channel / 8);
+  if (decoded_bytes > limits.max_expansion * static_cast<double>(file.bytes.size())) {
+    throw FormatError(what + " '" + path + "': the " + format_name(file.format) + " header says " + size + " x " +
+                      std::to_string(info.channels) + " channels, " + std::to_string(static_cast<long long>(decoded_bytes)) +
+                      " bytes from a file of " + std::to_string(file.bytes.size()) + ", more than ImageLimits::max_expansion = " +
+                      shortest_text(limits.max_expansion) + " per byte: most of its pixels cannot be in the file");
+  }
+}
+
+/// Throws FormatError unless the decoder gave what the header promised.
+inline void check_decoded(const ImageFile& file, const void* pixels, int width, int height, int channels, const std::string& path,
+                          const std::string& what) {
+  if (pixels == nullptr) throw not_an_image(what, path);
+  if (width != file.info.width || height != file.info.height || channels != file.info.channels) {
+    throw FormatError(what + " '" + path + "': the decoder gave " + std::to_string(width) + "x" + std::to_string(height) + " x " +
+                      std::to_string(channels) + ", the header says " + std::to_string(file.info.width) + "x" +
+                      std::to_string(file.info.height) + " x " + std::to_string(file.info.channels));
+  }
+}
+
+/// A decoded 8-bit image with the file's channels, top row first.
+struct DecodedImage8 {
+  std::unique_ptr<stbi_uc, StbiFree> stb_pixels;  ///< PNG, JPEG
+  std::vector<std::uint8_t> own_pixels;           ///< PGM, PPM
+  int channels = 0;
+  const std::uint8_t* data() const { return stb_pixels ? stb_pixels.get() : own_pixels.data(); }
+};
+
+/// Decodes within `limits` to 8 bits per sample: 16-bit PNG samples keep their high byte
+/// (stb's rule), PGM / PPM samples become round(255 s / maxval).
+inline DecodedImage8 decode_8bit(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
+  check_image_limits(file, limits, path, what);
   DecodedImage8 out;
-  int channels_in_file = 0;
-  out.pixels.reset(
-      stbi_load_from_memory(bytes.data(), static_cast<int>(bytes.size()), &out.width, &out.height, &channels_in_file, desired_channels));
-  if (!out.pixels) throw not_an_image(what, path);
-  out.channels = desired_channels;
+  out.channels = file.info.channels;
+  if (file.format == ImageFormat::pnm) {
+    const std::size_t samples = std::size_t(file.info.width) * std::size_t(file.info.height) * std::size_t(file.info.channels);
+    const auto maxval = static_cast<std::uint32_t>(file.pnm.maxval);
+    out.own_pixels.resize(samples);
+    for (std::size_t i = 0; i < samples; ++i) {
+      const std::uint32_t value = pnm_sample(file.bytes, file.pnm, i, path, what);
+      out.own_pixels[i] = static_cast<std::uint8_t>((value * 255u + maxval / 2) / maxval);
+    }
+    return out;
+  }
+  int width = 0, height = 0, channels = 0;
+  out.stb_pixels.reset(stbi_load_from_memory(file.bytes.data(), file.length(), &width, &height, &channels, 0));
+  check_decoded(file, out.stb_pixels.get(), width, height, channels, path, what);
   return out;
 }
 
@@ -177,27 +258,25 @@ inline void check_writable_image(bool empty, int width, int height, const std::s
 }  // namespace detail
 
 /// Width, height, channel count and bit depth of an image file, decoding the header only.
-/// Throws IoError (missing or unreadable) or FormatError (not an image), naming `path`.
-inline ImageInfo read_image_info(const std::string& path) {
-  const std::string what = "read_image_info";
-  const std::vector<std::uint8_t> bytes = detail::read_image_file_bytes(path, what);
-  return detail::image_info_from_memory(bytes, path, what);
-}
+/// Throws IoError (missing or unreadable) or FormatError (not an image lcec reads, or a
+/// corrupt header), naming `path`. No limits apply: nothing is allocated for pixels.
+inline ImageInfo read_image_info(const std::string& path) { return detail::open_image_file(path, "read_image_info").info; }
 
 /// An image file as 8-bit RGB, top row first: grey is replicated to r = g = b, alpha is
-/// dropped (not blended), 16-bit samples keep their high byte. Throws IoError (missing or
-/// unreadable) or FormatError (not an image, truncated, corrupt), naming `path`.
-inline Image<Rgb8> read_image_rgb(const std::string& path) {
+/// dropped (not blended), 16-bit PNG samples keep their high byte, PGM / PPM samples scale
+/// by 255 / maxval. Throws IoError (missing or unreadable) or FormatError (not an image lcec
+/// reads, truncated, corrupt, above `limits`), naming `path`.
+inline Image<Rgb8> read_image_rgb(const std::string& path, const ImageLimits& limits = {}) {
   const std::string what = "read_image_rgb";
-  const std::vector<std::uint8_t> bytes = detail::read_image_file_bytes(path, what);
-  const detail::DecodedImage8 decoded = detail::decode_8bit(bytes, 3, path, what);
-  Image<Rgb8> image(decoded.width, decoded.height);
-  const stbi_uc* src = decoded.pixels.get();
+  const detail::ImageFile file = detail::open_image_file(path, what);
+  const detail::DecodedImage8 decoded = detail::decode_8bit(file, limits, path, what);
+  Image<Rgb8> image(file.info.width, file.info.height);
+  const std::uint8_t* src = decoded.data();
+  const auto step = static_cast<std::size_t>(decoded.channels);
+  const bool colour = decoded.channels >= 3;
   Rgb8* dst = image.data();
-  for (std::size_t i = 0, n = image.size(); i < n; ++i) {
-    dst[i].r = src[3 * i + 0];
-    dst[i].g = src[3 * i + 1];
-    dst[i].b = src[3 * i + 2];
+  for (std::size_t i = 0, n = image.size(); i < n; ++i, src += step) {
+    dst[i] = colour ? Rgb8{src[0], src[1], src[2]} : Rgb8{src[0], src[0], src[0]};
   }
   return image;
 }
@@ -205,49 +284,47 @@ inline Image<Rgb8> read_image_rgb(const std::string& path) {
 /// An image file as 8-bit grey (1 channel), top row first. Grey files are taken as they
 /// are; colour files become the BT.601 luma `0.299 r + 0.587 g + 0.114 b`, rounded (the
 /// same weights as lcec::luma); alpha is dropped. Errors as read_image_rgb.
-inline Image<std::uint8_t> read_image_grey(const std::string& path) {
+inline Image<std::uint8_t> read_image_grey(const std::string& path, const ImageLimits& limits = {}) {
   const std::string what = "read_image_grey";
-  const std::vector<std::uint8_t> bytes = detail::read_image_file_bytes(path, what);
-  const ImageInfo info = detail::image_info_from_memory(bytes, path, what);
-  const bool colour = info.channels >= 3;
-  // stb's own RGB -> grey uses 8-bit weights and truncates (off by up to 1.5 levels), so
-  // colour files are decoded to RGB and converted here.
-  const detail::DecodedImage8 decoded = detail::decode_8bit(bytes, colour ? 3 : 1, path, what);
-  Image<std::uint8_t> image(decoded.width, decoded.height, 1);
-  const stbi_uc* src = decoded.pixels.get();
+  const detail::ImageFile file = detail::open_image_file(path, what);
+  const detail::DecodedImage8 decoded = detail::decode_8bit(file, limits, path, what);
+  Image<std::uint8_t> image(file.info.width, file.info.height, 1);
+  const std::uint8_t* src = decoded.data();
+  const auto step = static_cast<std::size_t>(decoded.channels);
+  const bool colour = decoded.channels >= 3;
   std::uint8_t* dst = image.data();
-  for (std::size_t i = 0, n = image.size(); i < n; ++i) {
-    if (colour) {
-      const Rgb8 p{src[3 * i + 0], src[3 * i + 1], src[3 * i + 2]};
-      dst[i] = static_cast<std::uint8_t>(std::lround(std::min(255.0f, luma(p))));
-    } else {
-      dst[i] = src[i];
-    }
+  for (std::size_t i = 0, n = image.size(); i < n; ++i, src += step) {
+    dst[i] = colour ? static_cast<std::uint8_t>(std::lround(std::min(255.0f, luma(Rgb8{src[0], src[1], src[2]})))) : src[0];
   }
   return image;
 }
 
-/// A 16-bit image file (PNG or PNM; e.g. a KITTI depth map, depth = value / 256 m, 0 = no
-/// measurement) with its samples as stored and its channels as stored (1 for depth maps),
-/// top row first. An 8-bit file is a FormatError rather than being scaled up silently: use
+/// A 16-bit image file (PNG, PGM or PPM; e.g. a KITTI depth map, depth = value / 256 m,
+/// 0 = no measurement) with its samples and channels as stored (1 for depth maps), top row
+/// first. An 8-bit file is a FormatError rather than being scaled up silently: use
 /// read_image_grey or read_image_rgb for it. Other errors as read_image_rgb.
-inline Image<std::uint16_t> read_image_u16(const std::string& path) {
+inline Image<std::uint16_t> read_image_u16(const std::string& path, const ImageLimits& limits = {}) {
   const std::string what = "read_image_u16";
-  const std::vector<std::uint8_t> bytes = detail::read_image_file_bytes(path, what);
-  const ImageInfo info = detail::image_info_from_memory(bytes, path, what);
+  const detail::ImageFile file = detail::open_image_file(path, what);
+  const ImageInfo& info = file.info;
   if (info.bits_per_channel != 16) {
     throw FormatError(what + " '" + path + "': expected a 16-bit image, the file has 8-bit samples (" + std::to_string(info.width) + "x" +
                       std::to_string(info.height) + ", " + std::to_string(info.channels) +
                       " channels); read it with read_image_grey or read_image_rgb");
   }
-  int width = 0, height = 0, channels_in_file = 0;
-  const std::unique_ptr<stbi_us, detail::StbiFree> pixels(
-      stbi_load_16_from_memory(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels_in_file, 0));
-  if (!pixels) throw detail::not_an_image(what, path);
-  Image<std::uint16_t> image(width, height, channels_in_file);
-  const stbi_us* src = pixels.get();
+  detail::check_image_limits(file, limits, path, what);
+  Image<std::uint16_t> image(info.width, info.height, info.channels);
   std::uint16_t* dst = image.data();
-  for (std::size_t i = 0, n = image.size(); i < n; ++i) dst[i] = src[i];
+  const std::size_t samples = image.size();
+  if (file.format == detail::ImageFormat::pnm) {
+    for (std::size_t i = 0; i < samples; ++i) dst[i] = detail::pnm_sample(file.bytes, file.pnm, i, path, what);
+    return image;
+  }
+  int width = 0, height = 0, channels = 0;
+  const std::unique_ptr<stbi_us, detail::StbiFree> pixels(
+      stbi_load_16_from_memory(file.bytes.data(), file.length(), &width, &height, &channels, 0));
+  detail::check_decoded(file, pixels.get(), width, height, channels, path, what);
+  std::copy(pixels.get(), pixels.get() + samples, dst);
   return image;
 }
 
