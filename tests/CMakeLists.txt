@@ -8,8 +8,14 @@ target_link_libraries(lcec_doctest_main PUBLIC doctest::doctest)
 
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# A test executable exits with 77 when a case skipped itself (real data missing,
+# test_skip.hpp): ctest shows the entry as skipped and counts it in its summary.
+set(lcec_skip_exit_code 77)
+
 # lcec_add_test(name target [ARGS...]): tests/<name>.cpp as an executable on `target`
-# (lcec::lcec or lcec::io), registered with ctest under `name` (run with ARGS).
+# (lcec::lcec or lcec::io), registered with ctest under `name` (run with ARGS). Without
+# ARGS, its real-data cases (the doctest suite "real_data", test_data.hpp) are an entry of
+# their own, <name>_real_data, so that a skip there does not hide the other cases' result.
 function(lcec_add_test name target)
   add_executable(${name} ${name}.cpp $<TARGET_OBJECTS:lcec_doctest_main>)
   target_link_libraries(${name} PRIVATE ${target} doctest::doctest)
@@ -17,7 +23,25 @@ function(lcec_add_test name target)
   target_compile_definitions(${name} PRIVATE LCEC_DEFAULT_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
                                              LCEC_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   lcec_target_warnings(${name})
-  add_test(NAME ${name} COMMAND ${name} ${ARGN})
+  file(READ ${name}.cpp source)
+  string(REGEX MATCHALL "\nTEST_CASE\\(" all_cases "${source}")
+  string(REGEX MATCHALL "\nTEST_CASE\\([^\n]*LCEC_REAL_DATA\\)" real_data_cases "${source}")
+  list(LENGTH all_cases case_count)
+  list(LENGTH real_data_cases real_data_count)
+  if(ARGN OR real_data_count EQUAL 0)
+    lcec_add_test_entry(${name} ${name} ${ARGN})
+  else()
+    if(real_data_count LESS case_count)
+      lcec_add_test_entry(${name} ${name} --test-suite-exclude=real_data)
+    endif()
+    lcec_add_test_entry(${name}_real_data ${name} --test-suite=real_data)
+  endif()
+endfunction()
+
+# lcec_add_test_entry(entry executable [ARGS...]): one ctest entry running `executable`.
+function(lcec_add_test_entry entry executable)
+  add_test(NAME ${entry} COMMAND ${executable} ${ARGN})
+  set_tests_properties(${entry} PROPERTIES SKIP_RETURN_CODE ${lcec_skip_exit_code})
 endfunction()
 
 foreach(name test_se3 test_symmetric_eigen test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp)
@@ -52,8 +76,8 @@ if(LCEC_WITH_IO)
   lcec_add_test(test_calibrator lcec::io --test-case-exclude=*KITTI*,*float*)
   target_link_libraries(test_calibrator PRIVATE lcec::compiled)
   target_compile_definitions(test_calibrator PRIVATE LCEC_TEST_HAVE_IO=1)
-  add_test(NAME test_calibrator_kitti COMMAND test_calibrator --test-case=*KITTI*)
-  add_test(NAME test_calibrator_float COMMAND test_calibrator --test-case=*float*)
+  lcec_add_test_entry(test_calibrator_kitti test_calibrator --test-case=*KITTI*)
+  lcec_add_test_entry(test_calibrator_float test_calibrator --test-case=*float*)
 else()
   lcec_add_test(test_calibrator lcec::lcec)
   target_link_libraries(test_calibrator PRIVATE lcec::compiled)

@@ -294,7 +294,7 @@ TEST_CASE("Calibrator: images larger than the working resolution are calibrated 
 #if LCEC_TEST_HAVE_IO
 // The whole calibration on the 10 KITTI raw frames of ../shared/data, with no initial guess.
 // Measured 0.156 deg / 0.022 m (bench_calibrator); the bound is issue 7's goal, 0.25 deg / 0.05 m.
-TEST_CASE("Calibrator: KITTI raw, 10 frames, no initial guess") {
+TEST_CASE("Calibrator: KITTI raw, 10 frames, no initial guess" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const lcec::FrameSequence drive = lcec::open_kitti_raw(data_path);
   REQUIRE(drive.size() >= 10);

@@ -1,12 +1,16 @@
 #pragma once
 // Where the real-data tests find ../shared/data: LCEC_DATA_DIR, else the folder beside the
-// checkout. Tests that need it call `LCEC_REQUIRE_DATA(subdir)`, which skips the test case
-// with a message when the folder is absent.
+// checkout. Tests that need it are declared `TEST_CASE("..." * LCEC_REAL_DATA)` (their own
+// ctest entry, <test>_real_data) and call `LCEC_REQUIRE_DATA(subdir)`, which skips the test
+// case with a message when the folder is absent; the executable then exits with
+// lcec::test::skip_exit_code, which ctest shows as "Skipped".
 
 #include <cstdlib>
 #include <doctest/doctest.h>
 #include <string>
 #include <sys/stat.h>
+
+#include "test_skip.hpp"
 
 namespace lcec::test {
 
@@ -28,6 +32,9 @@ inline bool real_data_required() {
 
 }  // namespace lcec::test
 
+/// The doctest suite of the test cases that need real data.
+#define LCEC_REAL_DATA doctest::test_suite("real_data")
+
 /// Skips the current test case (with a message saying where it looked) when the data
 /// folder `subdir` is absent; evaluates to the folder's path otherwise.
 /// With LCEC_REQUIRE_REAL_DATA=1 in the environment (CI sets it) a missing folder fails the
@@ -37,5 +44,6 @@ inline bool real_data_required() {
   if (!::lcec::test::data_available(subdir)) {                                                              \
     if (::lcec::test::real_data_required()) FAIL("real data required but not found at " << data_path);    \
     MESSAGE("skipped: real data not found at " << data_path << " (set LCEC_DATA_DIR to ../shared/data)");   \
+    ++::lcec::test::skipped_case_count();                                                                   \
     return;                                                                                                 \
   }

@@ -310,3 +310,30 @@ TEST_CASE("DPCM rejects bad input, naming it") {
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::dual_path_matching(cloud, image, kCamera, views, {}, inconsistent_segmenter); }),
                  "mask 0"));
 }
+
+TEST_CASE("DPCM and solve_scene_pose in float: the double run's correspondences, and the pose within the same bounds") {
+  const lcec::PinholeCamera<float> camera = kCamera.cast<float>();
+  const lcec::Isometry3<float> view = true_pose().cast<float>();
+  const lcec::DpcmResult<float> result = lcec::dual_path_matching(lidar_cloud(), camera_render().image, camera, {view}, {});
+  const std::size_t double_count = textural_result().correspondences.size();
+  MESSAGE("float: " << result.correspondences.size() << " correspondences, double: " << double_count);
+  // Float moves a projection across a pixel boundary now and then, so a mask may gain or
+  // lose a pixel; the correspondences may differ by a few, no more.
+  CHECK(std::abs(static_cast<double>(result.correspondences.size()) - static_cast<double>(double_count)) <= 0.1 * double_count);
+  int correct = 0;
+  for (const auto& c : result.correspondences) {
+    lcec::Correspondence<double> as_double;
+    as_double.point_lidar = c.point_lidar.cast<double>();
+    as_double.pixel = c.pixel.cast<double>();
+    if (reprojection_error(as_double) <= 2.0) ++correct;
+  }
+  CHECK(correct >= 0.9 * static_cast<double>(result.correspondences.size()));
+  const auto scene = result.scene_correspondences();
+  REQUIRE(scene.size() >= 12);
+  const auto pose = lcec::solve_scene_pose(scene, camera);
+  REQUIRE_MESSAGE(pose.ok(), pose.reason);
+  const auto error = lcec::calibration_error(pose.T_camera_lidar.cast<double>(), true_pose());
+  MESSAGE("float pose error " << error.rotation_deg << " deg, " << error.translation_m << " m");
+  CHECK(error.rotation_deg < 0.2);
+  CHECK(error.translation_m < 0.05);
+}

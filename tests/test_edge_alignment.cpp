@@ -428,3 +428,24 @@ TEST_CASE("levelled_edge_view on a heading lattice: guesses a few degrees apart 
   CHECK(heading_of(lcec::levelled_edge_view(turned(84.0), 20.0)) == doctest::Approx(80.0));
   CHECK(std::abs(heading_of(lcec::levelled_edge_view(turned(-171.0), 20.0))) == doctest::Approx(180.0));
 }
+
+TEST_CASE("local edge alignment in float converges like double from 1 deg / 10 cm") {
+  lcec::EdgeAlignmentOptions options = scene_options();
+  options.global_search = false;
+  const lcec::PinholeCamera<float> camera_f = camera().cast<float>();
+  const lcec::Isometry3<float> start = local_start().cast<float>();
+  const std::vector<lcec::EdgeFrame<float>> frames = {lcec::prepare_edge_frame(cloud(), image(), camera_f, start, options)};
+  const auto result = lcec::align_edges(frames, camera_f, start, options);
+  REQUIRE_MESSAGE(result.ok(), result.reason);
+  const auto in_double = lcec::align_edges(frames_from(local_start()), camera(), local_start(), options);
+  REQUIRE(in_double.ok());
+  const auto error = lcec::calibration_error(result.T_camera_lidar.cast<double>(), truth());
+  const auto from_double = lcec::calibration_error(result.T_camera_lidar.cast<double>(), in_double.T_camera_lidar);
+  MESSAGE("float: error " << error.rotation_deg << " deg, " << error.translation_m << " m; " << from_double.rotation_deg << " deg, "
+                          << from_double.translation_m << " m from the double result");
+  // The bounds of the double case above.
+  CHECK(error.rotation_deg < 0.08);
+  CHECK(error.translation_m < 0.03);
+  CHECK(from_double.rotation_deg < 0.02);
+  CHECK(from_double.translation_m < 0.005);
+}

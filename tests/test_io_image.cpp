@@ -341,7 +341,7 @@ TEST_CASE("read_image_u16 gives 16-bit samples as stored; 8-bit readers take the
 
 // One test case per data set (not subcases): LCEC_REQUIRE_DATA returns from the test case,
 // which would hide the subcases after a skipped one.
-TEST_CASE("real data: a KITTI raw PNG decodes at 1242x375") {
+TEST_CASE("real data: a KITTI raw PNG decodes at 1242x375" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const std::string path = data_path + "/image_02/data/0000000000.png";
   const lcec::ImageInfo info = lcec::read_image_info(path);
@@ -364,7 +364,7 @@ TEST_CASE("real data: a KITTI raw PNG decodes at 1242x375") {
   CHECK(std::abs(grey(600, 200) - lcec::luma(image(600, 200))) <= 1.0f);
 }
 
-TEST_CASE("real data: a nuScenes JPEG decodes at 1600x900") {
+TEST_CASE("real data: a nuScenes JPEG decodes at 1600x900" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("nuscenes_mini_sample");
   std::string path;
   for (const auto& entry : std::filesystem::directory_iterator(data_path + "/CAM_FRONT")) {
@@ -380,7 +380,7 @@ TEST_CASE("real data: a nuScenes JPEG decodes at 1600x900") {
   CHECK(image(0, 0) != image(800, 450));
 }
 
-TEST_CASE("real data: the pjlab OpenCalib PNG decodes at 1920x1200") {
+TEST_CASE("real data: the pjlab OpenCalib PNG decodes at 1920x1200" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("pjlab_opencalib");
   const std::string path = data_path + "/scene_auto/calib.png";
   const lcec::ImageInfo info = lcec::read_image_info(path);
@@ -464,7 +464,7 @@ TEST_CASE("bytes that are not an image are a FormatError naming the path and the
   }
 }
 
-TEST_CASE("real data: the first 100 bytes of a KITTI PNG are a FormatError") {
+TEST_CASE("real data: the first 100 bytes of a KITTI PNG are a FormatError" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   std::vector<std::uint8_t> bytes = read_bytes(data_path + "/image_02/data/0000000000.png");
   REQUIRE(bytes.size() > 100);

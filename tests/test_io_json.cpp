@@ -364,7 +364,7 @@ TEST_CASE("nuscenes: a small calibration.json, paths resolved beside it, camera 
                  "nuScenes calibration file '" + missing + "': cannot open"));
 }
 
-TEST_CASE("nuscenes: the real sample; ground truth puts the sweep into the six cameras") {
+TEST_CASE("nuscenes: the real sample; ground truth puts the sweep into the six cameras" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("nuscenes_mini_sample");
   const lcec::NuScenesSample sample = lcec::read_nuscenes_sample(data_path + "/calibration.json");
   REQUIRE(sample.cameras.size() == 6);

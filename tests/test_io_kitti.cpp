@@ -226,7 +226,7 @@ TEST_CASE("frame ids sort by value when they are numbers, then by text") {
 // ------------------------------------------------------------------------------------------
 // KITTI raw.
 
-TEST_CASE("KITTI raw: intrinsics, image size and the camera-2 baseline") {
+TEST_CASE("KITTI raw: intrinsics, image size and the camera-2 baseline" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path calib = fs::path(data_path) / "calib";
   const lcec::CameraLidarCalibration cam2 =
@@ -270,7 +270,7 @@ TEST_CASE("KITTI raw: intrinsics, image size and the camera-2 baseline") {
   CHECK((uv_right - uv_wrong).norm() == doctest::Approx(4.3).epsilon(0.05));
 }
 
-TEST_CASE("KITTI raw: every frame projects at least 15,000 points into the 1242x375 image") {
+TEST_CASE("KITTI raw: every frame projects at least 15,000 points into the 1242x375 image" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const lcec::FrameSequence sequence = lcec::open_kitti_raw(data_path);
   REQUIRE(sequence.size() == 10);
@@ -302,7 +302,7 @@ TEST_CASE("KITTI raw: every frame projects at least 15,000 points into the 1242x
   }
 }
 
-TEST_CASE("open_kitti_raw: camera index selects image_0N and P_rect_0N") {
+TEST_CASE("open_kitti_raw: camera index selects image_0N and P_rect_0N" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   // The shared data holds only image_02: camera 3 has no images, so no frames.
   const std::string message = message_of<lcec::IoError>([&] { lcec::open_kitti_raw(data_path, 3); });
@@ -342,7 +342,7 @@ fs::path make_official_kitti_raw_tree(const std::string& data_path) {
   return drive;
 }
 
-TEST_CASE("open_kitti_raw: the official layout (calibration in the date folder above *_sync)") {
+TEST_CASE("open_kitti_raw: the official layout (calibration in the date folder above *_sync)" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path drive = make_official_kitti_raw_tree(data_path);
   const lcec::FrameSequence reference = lcec::open_kitti_raw(data_path);
@@ -369,7 +369,7 @@ TEST_CASE("open_kitti_raw: the official layout (calibration in the date folder a
   CHECK_MESSAGE(contains(message, (renamed / "calib").string()), message);
 }
 
-TEST_CASE("open_kitti_raw: calibration in DRIVE/calib or in DRIVE itself") {
+TEST_CASE("open_kitti_raw: calibration in DRIVE/calib or in DRIVE itself" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path drive = make_official_kitti_raw_tree(data_path);
   const fs::path date = drive.parent_path();
@@ -394,7 +394,7 @@ TEST_CASE("open_kitti_raw: calibration in DRIVE/calib or in DRIVE itself") {
   }
 }
 
-TEST_CASE("open_kitti_raw: JPEG images and a calibration without S_rect (the size comes from the images)") {
+TEST_CASE("open_kitti_raw: JPEG images and a calibration without S_rect (the size comes from the images)" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path drive = make_official_kitti_raw_tree(data_path);
   const fs::path date = drive.parent_path();
@@ -419,7 +419,7 @@ TEST_CASE("open_kitti_raw: JPEG images and a calibration without S_rect (the siz
                        doctest::Contains("S_rect_02"), lcec::FormatError);
 }
 
-TEST_CASE("open_kitti_raw: folders without frames are an IoError naming the folder") {
+TEST_CASE("open_kitti_raw: folders without frames are an IoError naming the folder" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path drive = fresh_dir("raw_empty") / "2011_09_26_drive_0002_sync";
   fs::create_directories(drive / "calib");
@@ -456,7 +456,7 @@ TEST_CASE("open_kitti_raw: folders without frames are an IoError naming the fold
   }
 }
 
-TEST_CASE("KITTI raw calibration: bad files name the file and the problem") {
+TEST_CASE("KITTI raw calibration: bad files name the file and the problem" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const fs::path dir = fresh_dir("raw_bad_calib");
   const fs::path good_cam = fs::path(data_path) / "calib" / "calib_cam_to_cam.txt";
@@ -530,7 +530,7 @@ TEST_CASE("KITTI raw calibration: bad files name the file and the problem") {
 // ------------------------------------------------------------------------------------------
 // KITTI-360.
 
-TEST_CASE("KITTI-360: every frame projects at least 25,000 points into the 1408x376 image") {
+TEST_CASE("KITTI-360: every frame projects at least 25,000 points into the 1408x376 image" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti360_2013_05_28");
   const lcec::FrameSequence sequence = lcec::open_kitti360(data_path);
   REQUIRE(sequence.size() == 10);
@@ -565,7 +565,7 @@ TEST_CASE("KITTI-360: every frame projects at least 25,000 points into the 1408x
   }
 }
 
-TEST_CASE("open_kitti360: the official KITTI-360 tree, given a drive folder or root + drive name") {
+TEST_CASE("open_kitti360: the official KITTI-360 tree, given a drive folder or root + drive name" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti360_2013_05_28");
   const fs::path root = fresh_dir("360_official") / "KITTI-360";
   const std::string drive_name = "2013_05_28_drive_0000_sync";
@@ -600,7 +600,7 @@ TEST_CASE("open_kitti360: the official KITTI-360 tree, given a drive folder or r
   CHECK_MESSAGE(contains(message, (root / "data_2d_raw" / "2013_05_28_drive_0009_sync" / "image_00" / "data_rect").string()), message);
 }
 
-TEST_CASE("KITTI-360 calibration: bad files name the file and the problem") {
+TEST_CASE("KITTI-360 calibration: bad files name the file and the problem" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti360_2013_05_28");
   const fs::path dir = fresh_dir("360_bad_calib");
   const fs::path perspective = fs::path(data_path) / "calibration" / "perspective.txt";
@@ -634,7 +634,7 @@ TEST_CASE("KITTI-360 calibration: bad files name the file and the problem") {
 // ------------------------------------------------------------------------------------------
 // KITTI object and odometry.
 
-TEST_CASE("KITTI object 000001: ground truth projects the scan into the 1242x375 image") {
+TEST_CASE("KITTI object 000001: ground truth projects the scan into the 1242x375 image" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_object/training");
   const fs::path calib_file = fs::path(data_path) / "calib" / "000001.txt";
   const lcec::CameraLidarCalibration calibration = lcec::read_kitti_object_calibration(calib_file.string(), 1242, 375);
@@ -671,7 +671,7 @@ TEST_CASE("KITTI object 000001: ground truth projects the scan into the 1242x375
   CHECK_THROWS_AS(lcec::read_kitti_object_calibration(calib_file.string(), 1242, 375, 4), lcec::InvalidArgument);
 }
 
-TEST_CASE("KITTI odometry calib.txt equals the object reader on the same numbers") {
+TEST_CASE("KITTI odometry calib.txt equals the object reader on the same numbers" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_object/training");
   const fs::path object_file = fs::path(data_path) / "calib" / "000001.txt";
   // Tr of an odometry calib.txt is Velodyne -> rectified camera 0: R0_rect * Tr_velo_to_cam.

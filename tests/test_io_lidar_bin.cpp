@@ -165,7 +165,7 @@ TEST_CASE("nuScenes: a ring that is not a whole number in [0, 65535] is an error
   }
 }
 
-TEST_CASE("real KITTI scans: every record read, reflectance in [0, 1]") {
+TEST_CASE("real KITTI scans: every record read, reflectance in [0, 1]" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   std::vector<std::string> scans = files_in(data_path + "/velodyne_points/data", ".bin");
   const std::vector<std::string> more_scans = files_in(::lcec::test::data_dir() + "/kitti360_2013_05_28/velodyne_points/data", ".bin");
@@ -192,7 +192,7 @@ TEST_CASE("real KITTI scans: every record read, reflectance in [0, 1]") {
   MESSAGE("read " << scans.size() << " KITTI-format scans");
 }
 
-TEST_CASE("real nuScenes sweep: 34,688 points, 32 rings, intensity in [0, 255]") {
+TEST_CASE("real nuScenes sweep: 34,688 points, 32 rings, intensity in [0, 255]" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("nuscenes_mini_sample");
   const std::vector<std::string> sweeps = files_in(data_path + "/LIDAR_TOP", ".pcd.bin");
   REQUIRE(sweeps.size() == 1);

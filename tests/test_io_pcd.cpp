@@ -662,7 +662,7 @@ TEST_CASE("pcd: write_pcd reports a path it cannot write") {
 // ---------------------------------------------------------------------------------------
 // Real data: PJLab OpenCalib sample
 
-TEST_CASE("pjlab: scene_auto (binary_compressed) and scene_manual (ascii) with the OpenCalib calibration") {
+TEST_CASE("pjlab: scene_auto (binary_compressed) and scene_manual (ascii) with the OpenCalib calibration" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("pjlab_opencalib");
 
   // scene_auto: x y intensity ring(U2) timestamp(F8), LZF-compressed.
@@ -712,7 +712,7 @@ TEST_CASE("pjlab: scene_auto (binary_compressed) and scene_manual (ascii) with t
   CHECK(manual_in_image > 0);
 }
 
-TEST_CASE("pjlab: the real clouds round-trip through write_pcd in every encoding") {
+TEST_CASE("pjlab: the real clouds round-trip through write_pcd in every encoding" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("pjlab_opencalib");
   const std::vector<PointXYZI> cloud = lcec::read_pcd(data_path + "/scene_auto/calib.pcd");
   REQUIRE(cloud.size() == 85546);

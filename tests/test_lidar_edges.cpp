@@ -402,7 +402,7 @@ TEST_CASE("lidar_edges: bad input throws InvalidArgument naming it") {
   CHECK(none.detected == 0u);
 }
 
-TEST_CASE("lidar_edges on KITTI raw: edge points per frame, and how many have linearity >= 0.95") {
+TEST_CASE("lidar_edges on KITTI raw: edge points per frame, and how many have linearity >= 0.95" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const lcec::FrameSequence sequence = lcec::open_kitti_raw(data_path);
   REQUIRE(sequence.size() >= 1);

@@ -176,3 +176,45 @@ TEST_CASE("inconsistent sizes throw naming the field") {
   CHECK_THROWS_WITH_AS(lcec::solve_multi_scene(std::vector<lcec::SceneCorrespondences<double>>{scene}, kCamera),
                        doctest::Contains("scenes[0].views[4] = 3"), lcec::InvalidArgument);
 }
+
+namespace {
+
+lcec::SceneCorrespondences<float> in_float(const lcec::SceneCorrespondences<double>& scene) {
+  lcec::SceneCorrespondences<float> out;
+  for (const auto& p : scene.points_lidar) out.points_lidar.push_back(p.cast<float>());
+  for (const auto& q : scene.pixels) out.pixels.push_back(q.cast<float>());
+  for (double d : scene.depths) out.depths.push_back(static_cast<float>(d));
+  out.views = scene.views;
+  for (const auto& range : scene.view_depth_ranges) out.view_depth_ranges.emplace_back(static_cast<float>(range.first), static_cast<float>(range.second));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("float: five scenes give the double joint estimate") {
+  const double outlier_rates[] = {0.1, 0.3, 0.5, 0.6, 0.7};
+  const lcec::PinholeCamera<float> camera = kCamera.cast<float>();
+  double worst_apart = 0, worst_error = 0;
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    std::vector<lcec::SceneCorrespondences<double>> scenes;
+    std::vector<lcec::SceneCorrespondences<float>> scenes_f;
+    for (int t = 0; t < 5; ++t) {
+      scenes.push_back(make_scene(120, outlier_rates[t], 2.0, 100 * seed + static_cast<std::uint64_t>(t)));
+      scenes_f.push_back(in_float(scenes.back()));
+    }
+    lcec::MultiSceneOptions options;
+    options.pnp.ransac.max_error = 6.0;
+    const auto result_d = lcec::solve_multi_scene(scenes, kCamera, options);
+    const auto result_f = lcec::solve_multi_scene(scenes_f, camera, options);
+    CAPTURE(seed);
+    REQUIRE(result_d.ok());
+    REQUIRE_MESSAGE(result_f.ok(), result_f.reason);
+    const lcec::Isometry3d T_f = result_f.T_camera_lidar.cast<double>();
+    worst_apart = std::max(worst_apart, lcec::calibration_error(T_f, result_d.T_camera_lidar).rotation_deg +
+                                            10 * lcec::calibration_error(T_f, result_d.T_camera_lidar).translation_m);
+    worst_error = std::max(worst_error, combined_error(T_f));
+  }
+  MESSAGE("worst of 5 (deg + 10 x m): " << worst_error << " from the truth, " << worst_apart << " from double");
+  CHECK(worst_error < 0.25);  // the double case's bound above
+  CHECK(worst_apart < 0.02);
+}

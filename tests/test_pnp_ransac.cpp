@@ -152,3 +152,39 @@ TEST_CASE("all outliers: no consensus is reported, not a wrong pose") {
   CHECK_FALSE(result.ok());
   CHECK(result.reason.find("no consensus") != std::string::npos);
 }
+
+TEST_CASE("float: 20 seeds of 1 px noise and 50 % outliers give the double result and the truth") {
+  const auto camera = kitti_camera();
+  const lcec::PinholeCamera<float> camera_f = camera.cast<float>();
+  double worst_from_truth = 0, worst_from_double = 0;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    lcec::sim::CorrespondenceOptions data;
+    data.count = 1000;
+    data.outlier_ratio = 0.5;
+    data.noise_px = 1.0;
+    data.seed = seed;
+    const auto set = lcec::sim::make_correspondences(camera, kitti_like_T_camera_lidar(0.01 * static_cast<double>(seed)), data);
+    std::vector<Eigen::Vector3f> points;
+    std::vector<Eigen::Vector2f> pixels;
+    for (const auto& p : set.points_lidar) points.push_back(p.cast<float>());
+    for (const auto& q : set.pixels) pixels.push_back(q.cast<float>());
+    lcec::PnpRansacOptions options;
+    options.ransac.max_error = 4.0;
+    options.ransac.seed = seed;
+    const auto in_float = lcec::solve_pnp_ransac(points, pixels, camera_f, options);
+    const auto in_double = lcec::solve_pnp_ransac(set.points_lidar, set.pixels, camera, options);
+    CAPTURE(seed);
+    REQUIRE(in_float.ok());
+    REQUIRE(in_double.ok());
+    const auto error = lcec::calibration_error(in_float.T_camera_lidar.cast<double>(), set.T_camera_lidar);
+    const auto apart = lcec::calibration_error(in_float.T_camera_lidar.cast<double>(), in_double.T_camera_lidar);
+    worst_from_truth = std::max(worst_from_truth, error.rotation_deg + 10 * error.translation_m);
+    worst_from_double = std::max(worst_from_double, apart.rotation_deg + 10 * apart.translation_m);
+    CHECK(error.rotation_deg < 0.1);
+    CHECK(error.translation_m < 0.02);
+    // Float rounding may move an inlier across the threshold: a few pixels' worth, no more.
+    CHECK(std::abs(in_float.num_inliers - in_double.num_inliers) <= 10);
+  }
+  MESSAGE("worst of 20 (deg + 10 x m): " << worst_from_truth << " from the truth, " << worst_from_double << " from double");
+  CHECK(worst_from_double < 0.02);
+}

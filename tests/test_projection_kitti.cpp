@@ -17,7 +17,7 @@
 #include "lcec/projection/virtual_camera.hpp"
 #include "test_data.hpp"
 
-TEST_CASE("render on KITTI raw at the ground truth equals an independent K (R p + t) projection") {
+TEST_CASE("render on KITTI raw at the ground truth equals an independent K (R p + t) projection" * LCEC_REAL_DATA) {
   LCEC_REQUIRE_DATA("kitti_raw_2011_09_26");
   const lcec::FrameSequence sequence = lcec::open_kitti_raw(data_path);
   REQUIRE(sequence.size() >= 1);
