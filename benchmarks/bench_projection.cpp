@@ -8,9 +8,16 @@
 /// alone, median over 200 renders after one warm-up, single thread. Cases:
 ///   1. Renderer reused across calls (buffers kept, only touched pixels reset);
 ///   2. fresh lcec::render() each call (allocates and clears the images);
-///   3. with OpenCV: cv::projectPoints on the same points + a z-buffer loop (the peer).
-/// Consistency: the index maps of 1 and 2 must be identical; the OpenCV index map is compared
-/// pixel by pixel (it differs only where rounding or tie rules differ).
+///   3. with OpenCV: cv::projectPoints on the same points + a z-buffer loop (the peer), which
+///      resets only the pixels it wrote last call, as case 1 does: the ratio compares these;
+///   4. the same peer clearing its whole z-buffer and index map each call instead: what a
+///      full clear costs it (printed beside the ratio, not used for it).
+/// The peer writes a z-buffer and an index map only (lcec also writes LIP, LDP and depth), so
+/// every ratio leans towards the peer. Both sides run on one thread (lcec's renderer has no
+/// threads, cv::setNumThreads(1)).
+/// Consistency, the same measure for every case: pixels whose index map differs from case 1's
+/// (1 and 2 must be identical; OpenCV differs only where rounding or tie rules differ).
+/// Exit status 1 when 1 and 2 differ or the goal is missed, after printing everything.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -148,12 +155,21 @@ int main() {
   cv::Mat tvec = (cv::Mat_<double>(3, 1) << t.x(), t.y(), t.z());
   const int w = camera.width(), h = camera.height();
   std::vector<cv::Point2f> projected;
-  std::vector<float> zbuffer(static_cast<std::size_t>(w * h));
-  std::vector<std::int32_t> index(static_cast<std::size_t>(w * h));
-  const double t_cv = median_ms(runs, [&] {
+  std::vector<float> zbuffer(static_cast<std::size_t>(w * h), std::numeric_limits<float>::infinity());
+  std::vector<std::int32_t> index(static_cast<std::size_t>(w * h), -1);
+  std::vector<std::size_t> written;  // pixels the last touched-only call wrote, as lcec's Renderer keeps
+  const auto peer = [&](bool full_clear) {
     cv::projectPoints(object, rvec, tvec, K, cv::noArray(), projected);
-    std::fill(zbuffer.begin(), zbuffer.end(), std::numeric_limits<float>::infinity());
-    std::fill(index.begin(), index.end(), -1);
+    if (full_clear) {
+      std::fill(zbuffer.begin(), zbuffer.end(), std::numeric_limits<float>::infinity());
+      std::fill(index.begin(), index.end(), -1);
+    } else {
+      for (const std::size_t k : written) {
+        zbuffer[k] = std::numeric_limits<float>::infinity();
+        index[k] = -1;
+      }
+    }
+    written.clear();
     for (std::size_t i = 0; i < object.size(); ++i) {
       const cv::Point3f& p = object[i];
       const double z = R(2, 0) * p.x + R(2, 1) * p.y + R(2, 2) * p.z + t.z();
@@ -162,19 +178,35 @@ int main() {
       if (px < 0 || py < 0 || px >= w || py >= h) continue;
       const std::size_t k = static_cast<std::size_t>(py * w + px);
       if (static_cast<float>(z) < zbuffer[k]) {
+        if (!full_clear && index[k] < 0) written.push_back(k);
         zbuffer[k] = static_cast<float>(z);
         index[k] = static_cast<std::int32_t>(i);
       }
     }
-  });
-  int differ_cv = 0;
-  for (std::size_t k = 0; k < index.size(); ++k) differ_cv += index[k] != reused.index.data()[k] ? 1 : 0;
+  };
+  const auto differ_from_reference = [&] {
+    int count = 0;
+    for (std::size_t k = 0; k < index.size(); ++k) count += index[k] != reused.index.data()[k] ? 1 : 0;
+    return count;
+  };
+  // Touched-only first: a full-clear call leaves `written` empty, so it must come last.
+  const double t_cv = median_ms(runs, [&] { peer(false); });
+  const int differ_cv = differ_from_reference();
+  const double t_cv_clear = median_ms(runs, [&] { peer(true); });
+  const int differ_cv_clear = differ_from_reference();
   std::printf("%-44s %9.4f %10s %10s %6d diff (float pixels)\n", ("OpenCV " CV_VERSION " projectPoints + z-buffer"), t_cv, "-", "-", differ_cv);
-  std::printf("ratio OpenCV / lcec Renderer: %.1fx\n", t_cv / t_reuse);
+  std::printf("%-44s %9.4f %10s %10s %6d diff (float pixels)\n", "  the same, clearing the whole image", t_cv_clear, "-", "-", differ_cv_clear);
+  std::printf("like for like: same points, camera and pose, 1 thread each; lcec Renderer and the OpenCV peer both reset only the pixels\n"
+              "  they wrote last call (the peer fills z + index only, lcec also LIP/LDP/depth)\n");
+  std::printf("ratio OpenCV / lcec Renderer, both resetting touched pixels: %.1fx (peer clearing the whole image instead: %.1fx)\n",
+              t_cv / t_reuse, t_cv_clear / t_reuse);
 #else
   std::printf("OpenCV not found: peer comparison skipped\n");
 #endif
-  std::printf("goal: <= 0.15 ms per 1242x375 view (120k points, -O2, no -march=native): %s (%.4f ms)\n", t_reuse <= 0.15 ? "MET" : "NOT MET",
+  const bool goal_met = t_reuse <= 0.15;
+  std::printf("goal: <= 0.15 ms per 1242x375 view (120k points, -O2, no -march=native): %s (%.4f ms)\n", goal_met ? "MET" : "NOT MET",
               t_reuse);
-  return differ == 0 ? 0 : 1;
+  if (differ != 0) std::printf("FAILED: lcec::render and the reused Renderer differ in %d pixels\n", differ);
+  if (!goal_met) std::printf("missed goal: lcec Renderer <= 0.15 ms per view\n");
+  return differ == 0 && goal_met ? 0 : 1;
 }
