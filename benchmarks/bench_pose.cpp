@@ -2,7 +2,9 @@
 /// bench_pose: speed and accuracy of lcec's pose stage, side by side with the peers.
 ///
 ///   1. Robust PnP (solve_pnp_ransac) on synthetic KITTI-like 3D-2D correspondences, against
-///      cv::solvePnPRansac (P3P, EPnP, SQPnP kernels, and USAC MAGSAC++) on the same data.
+///      cv::solvePnPRansac (P3P, EPnP, SQPnP kernels, and USAC MAGSAC++) on the same data,
+///      each followed by cv::solvePnPRefineLM on its inliers as lcec ends with LM on its own
+///      (rows "+LM", the ones lcec's accuracy goals compare with), and as returned ("no LM").
 ///   2. Joint refinement (refine_pose over a std::vector of ReprojectionTerm, one per scene)
 ///      of 20 scenes x 1000 correspondences, against Ceres with an angle-axis parameterisation.
 ///
@@ -11,7 +13,8 @@
 /// outside the timed region; each case is warmed up once; times are std::chrono::steady_clock
 /// around the library call alone. Everything is single-threaded (lcec is; OpenCV is set to 1
 /// thread, Ceres is given 1 thread). Build with -DCMAKE_BUILD_TYPE=Release: the header line
-/// says whether the binary was optimised.
+/// says whether the binary was optimised. Exit status 1 when a goal is missed, after printing
+/// everything.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -177,6 +180,7 @@ struct Estimate {
 
 struct TrialSummary {
   std::string method;
+  bool refined = true;  // ends with LM on its inliers, as lcec does: the accuracy goals compare with these rows
   bool available = true;
   std::string unavailable_reason;
   int trials = 0, solved = 0, failures = 0;
@@ -186,9 +190,10 @@ struct TrialSummary {
 
 /// Warms `solve` up once on the first data set, then runs it on every data set (seed = trial).
 template <class Solve>
-TrialSummary run_trials(const std::string& method, const std::vector<PnpData>& data, const Isometry3d& T_true, Solve&& solve) {
+TrialSummary run_trials(const std::string& method, bool refined, const std::vector<PnpData>& data, const Isometry3d& T_true, Solve&& solve) {
   TrialSummary summary;
   summary.method = method;
+  summary.refined = refined;
   summary.trials = static_cast<int>(data.size());
   (void)solve(data.front(), std::uint64_t{0});  // warm-up: caches, lazy allocations, first-touch pages
   std::vector<double> times, rotations, translations, iterations;
@@ -257,15 +262,32 @@ cv::Mat camera_matrix(const lcec::PinholeCamerad& camera) {
   return (cv::Mat_<double>(3, 3) << camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
 }
 
+/// cv::solvePnPRefineLM from rvec / tvec on the inliers, under lcec's rule (only with >= 6
+/// inliers), with OpenCV's default stopping rule (20 iterations or a relative step below
+/// FLT_EPSILON).
+void refine_on_inliers(const PnpData& data, const cv::Mat& K, const cv::Mat& inliers, cv::Mat& rvec, cv::Mat& tvec) {
+  if (inliers.total() < 6) return;
+  std::vector<cv::Point3d> points;
+  std::vector<cv::Point2d> pixels;
+  for (std::size_t k = 0; k < inliers.total(); ++k) {
+    const int i = inliers.at<int>(static_cast<int>(k));
+    points.push_back(data.cv_points[static_cast<std::size_t>(i)]);
+    pixels.push_back(data.cv_pixels[static_cast<std::size_t>(i)]);
+  }
+  cv::solvePnPRefineLM(points, pixels, K, cv::noArray(), rvec, tvec);
+}
+
 /// cv::solvePnPRansac with OpenCV's classic RANSAC (its RNG is internal and fixed, so the
-/// seed is unused). It refits on the inliers at the end with `flags` (EPnP for P3P).
-Estimate opencv_ransac(const PnpData& data, const cv::Mat& K, int flags) {
+/// seed is unused). It refits on the inliers at the end with `flags` (EPnP for P3P), then,
+/// when `refine`, runs LM on them (timed with the call).
+Estimate opencv_ransac(const PnpData& data, const cv::Mat& K, int flags, bool refine) {
   const cv::Mat no_distortion;
   cv::Mat rvec, tvec, inliers;
   Estimate estimate;
   const Clock::time_point start = Clock::now();
   try {
     estimate.ok = cv::solvePnPRansac(data.cv_points, data.cv_pixels, K, no_distortion, rvec, tvec, false, 10000, 8.0f, 0.9999, inliers, flags);
+    if (estimate.ok && refine) refine_on_inliers(data, K, inliers, rvec, tvec);
   } catch (const cv::Exception&) {
     estimate.ok = false;
   }
@@ -281,8 +303,9 @@ Estimate opencv_ransac(const PnpData& data, const cv::Mat& K, int flags) {
 #if LCEC_CV_HAS_USAC
 /// USAC through the UsacParams overload, set up as OpenCV's own USAC_MAGSAC preset
 /// (MAGSAC++ score, sigma-consensus local optimisation with 50-point samples and 10 rounds,
-/// uniform sampling), with our threshold, confidence and iteration cap.
-Estimate opencv_usac_magsac(const PnpData& data, const cv::Mat& K, std::uint64_t seed) {
+/// uniform sampling), with our threshold, confidence and iteration cap; LM on the inliers
+/// after it when `refine`, as opencv_ransac.
+Estimate opencv_usac_magsac(const PnpData& data, const cv::Mat& K, std::uint64_t seed, bool refine) {
   cv::UsacParams params;
   params.threshold = 8.0;
   params.confidence = 0.9999;
@@ -301,6 +324,7 @@ Estimate opencv_usac_magsac(const PnpData& data, const cv::Mat& K, std::uint64_t
   const Clock::time_point start = Clock::now();
   try {
     estimate.ok = cv::solvePnPRansac(data.cv_points, data.cv_pixels, K_in_out, no_distortion, rvec, tvec, inliers, params);
+    if (estimate.ok && refine) refine_on_inliers(data, K, inliers, rvec, tvec);
   } catch (const cv::Exception&) {
     estimate.ok = false;
   }
@@ -343,7 +367,7 @@ RansacCase run_ransac_case(const lcec::PinholeCamerad& camera, const Isometry3d&
   }
 
   RansacCase result{count, outlier_ratio, {}};
-  result.rows.push_back(run_trials("lcec LO-RANSAC P3P", data, T_true, [&](const PnpData& d, std::uint64_t seed) {
+  result.rows.push_back(run_trials("lcec LO-RANSAC P3P", true, data, T_true, [&](const PnpData& d, std::uint64_t seed) {
     lcec::PnpRansacOptions options;
     options.ransac.max_error = 8.0;
     options.ransac.confidence = 0.9999;
@@ -360,10 +384,13 @@ RansacCase run_ransac_case(const lcec::PinholeCamerad& camera, const Isometry3d&
 
 #if defined(LCEC_HAVE_OPENCV)
   const cv::Mat K = camera_matrix(camera);
-  const auto classic = [&](const char* name, int flags) {
-    result.rows.push_back(run_trials(name, data, T_true, [&](const PnpData& d, std::uint64_t) { return opencv_ransac(d, K, flags); }));
+  const auto classic = [&](const std::string& name, int flags) {
+    for (const bool refine : {true, false}) {
+      result.rows.push_back(run_trials(name + (refine ? " +LM" : " no LM"), refine, data, T_true,
+                                       [&](const PnpData& d, std::uint64_t) { return opencv_ransac(d, K, flags, refine); }));
+    }
   };
-  classic("cv P3P (+EPnP refit)", cv::SOLVEPNP_P3P);
+  classic("cv P3P+EPnP", cv::SOLVEPNP_P3P);
   classic("cv EPNP", cv::SOLVEPNP_EPNP);
 #if LCEC_CV_HAS_SQPNP
   classic("cv SQPNP", cv::SOLVEPNP_SQPNP);
@@ -371,8 +398,10 @@ RansacCase run_ransac_case(const lcec::PinholeCamerad& camera, const Isometry3d&
   result.rows.push_back(unavailable("cv SQPNP", "SOLVEPNP_SQPNP needs OpenCV >= 4.5.3, this is " CV_VERSION));
 #endif
 #if LCEC_CV_HAS_USAC
-  result.rows.push_back(run_trials("cv USAC_MAGSAC", data, T_true,
-                                   [&](const PnpData& d, std::uint64_t seed) { return opencv_usac_magsac(d, K, seed); }));
+  for (const bool refine : {true, false}) {
+    result.rows.push_back(run_trials(refine ? "cv USAC_MAGSAC +LM" : "cv USAC_MAGSAC no LM", refine, data, T_true,
+                                     [&](const PnpData& d, std::uint64_t seed) { return opencv_usac_magsac(d, K, seed, refine); }));
+  }
 #else
   result.rows.push_back(unavailable("cv USAC_MAGSAC", "the UsacParams overload needs OpenCV >= 4.5.0, this is " CV_VERSION));
 #endif
@@ -559,7 +588,10 @@ int main() {
   std::printf("\n== 1. RANSAC PnP: 2 px noise per axis, outliers uniform in the image >= 10 px off; threshold 8 px, confidence 0.9999\n");
   std::printf("   lcec: PnpRansacOptions{ransac.max_error = 8, confidence = 0.9999, seed = trial} (P3P LO-RANSAC, SQPnP+LM refits,\n");
   std::printf("   final LM on the inliers). OpenCV: solvePnPRansac(iterationsCount 10000, reprojectionError 8, confidence 0.9999),\n");
-  std::printf("   which refits on its inliers at the end (EPnP for P3P/EPNP, SQPnP for SQPNP, USAC's own polish), so accuracies compare.\n");
+  std::printf("   which refits on its inliers at the end (EPnP for P3P/EPNP, SQPnP for SQPNP, USAC's own polish). Rows '+LM' then run\n");
+  std::printf("   solvePnPRefineLM on those inliers (when >= 6, as lcec; OpenCV's default stopping rule), timed with the call:\n");
+  std::printf("   like lcec's final LM, so accuracies compare like for like, and the goals use only them; rows 'no LM' are as returned.\n");
+  std::printf("   Same data, threshold and error measure (vs the true pose) for every row; lcec and OpenCV each on 1 thread.\n");
   std::printf("   Fresh data per trial (seed = trial). 'x lcec time' = peer median time / lcec median time (> 1: lcec faster).\n");
   std::vector<RansacCase> cases;
   for (const int count : {200, 1000, 5000}) {
@@ -672,7 +704,8 @@ int main() {
 #endif
 
   // ---- goals
-  std::printf("\n== Goals\n");
+  std::printf("\n== Goals (accuracy against the best OpenCV '+LM' row, refined like lcec)\n");
+  std::vector<std::string> missed;
   const auto find_case = [&](int count, double outlier_ratio) -> const RansacCase* {
     for (const RansacCase& c : cases) {
       if (c.count == count && std::abs(c.outlier_ratio - outlier_ratio) < 1e-9) return &c;
@@ -690,12 +723,16 @@ int main() {
     double best_rotation = kNaN, best_translation = kNaN;
     for (std::size_t r = 1; r < c->rows.size(); ++r) {
       const TrialSummary& row = c->rows[r];
-      if (!row.available || !std::isfinite(row.median_rotation_deg)) continue;
+      if (!row.available || !row.refined || !std::isfinite(row.median_rotation_deg)) continue;
       best_rotation = std::isfinite(best_rotation) ? std::min(best_rotation, row.median_rotation_deg) : row.median_rotation_deg;
       best_translation = std::isfinite(best_translation) ? std::min(best_translation, row.median_translation_cm) : row.median_translation_cm;
     }
     const bool fast = lcec_row.median_ms <= goal.budget_ms;
     const bool reliable = lcec_row.failures == 0;
+    char name[64];
+    std::snprintf(name, sizeof name, "RANSAC N = %d / %.0f %%", goal.count, 100 * goal.outlier_ratio);
+    if (!fast) missed.push_back(std::string(name) + " time");
+    if (!reliable) missed.push_back(std::string(name) + " failures");
     std::printf("  RANSAC N = %d / %.0f %%: %.3f ms (goal <= %.1f) %s; failures %d %s", goal.count, 100 * goal.outlier_ratio,
                 lcec_row.median_ms, goal.budget_ms, fast ? "MET" : "MISSED", lcec_row.failures, reliable ? "MET" : "MISSED");
     if (std::isfinite(best_rotation)) {
@@ -703,6 +740,7 @@ int main() {
       const bool accurate = lcec_row.median_rotation_deg <= 1.05 * best_rotation && lcec_row.median_translation_cm <= 1.05 * best_translation;
       std::printf("; accuracy %.4f deg / %.3f cm vs best peer %.4f deg / %.3f cm %s\n", lcec_row.median_rotation_deg,
                   lcec_row.median_translation_cm, best_rotation, best_translation, accurate ? "MET" : "MISSED");
+      if (!accurate) missed.push_back(std::string(name) + " accuracy");
     } else {
       std::printf("; accuracy %.4f deg / %.3f cm (no peer)\n", lcec_row.median_rotation_deg, lcec_row.median_translation_cm);
     }
@@ -713,7 +751,15 @@ int main() {
                 r.lcec_depth_ms <= 5.0 ? "MET" : "MISSED", r.lcec_rotation_deg, r.lcec_translation_cm, r.lcec_ok ? "" : " NOT OK");
     if (std::isfinite(r.ceres_best_ms)) std::printf("; Ceres (best) %.1fx slower", r.ceres_best_ms / r.lcec_cauchy_ms);
     std::printf("\n");
+    char name[64];
+    std::snprintf(name, sizeof name, "joint 20k from %.0f deg / %.0f cm", r.angle_deg, 100 * r.distance_m);
+    if (!(r.lcec_cauchy_ms <= 5.0)) missed.push_back(std::string(name) + " Cauchy time");
+    if (!(r.lcec_depth_ms <= 5.0)) missed.push_back(std::string(name) + " DepthWeighted time");
   }
   std::printf("\ntotal wall time %.1f s; load average %s at the end\n", elapsed_ms(run_start, Clock::now()) / 1000.0, load_average().c_str());
-  return 0;
+  if (missed.empty()) return 0;
+  std::string list;
+  for (const std::string& goal : missed) list += (list.empty() ? "" : "; ") + goal;
+  std::printf("missed goals: %s\n", list.c_str());
+  return 1;
 }
