@@ -23,6 +23,9 @@
 /// (12 px radius), L(A) = 200 px; n = 500, 2000, 5000 per side; seed 0. Features are built
 /// before timing. Columns: "brute" and "k-d tree" times, ratio = brute / k-d tree, matches
 /// of each, and whether both results are identical (pairs and costs).
+///
+/// Exit status 1 when results differ or the grid misses its goal (<= 0.6 ms at n = 2000),
+/// after printing everything.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -164,6 +167,7 @@ int main() {
   std::printf("%6s %6s | %11s %11s %13s %11s | %8s %8s %6s | %7s %9s\n", "n_a", "n_b", "brute [ms]", "stored [ms]", "k-d tree [ms]",
               "grid [ms]", "matches", "(brute)", "equal", "ratio", "tree/grid");
   bool all_equal = true;
+  double t_goal = 0;  // the grid at n = 2000 (b: 2400 points)
   for (const int n : {500, 2000, 5000}) {
     lcec::Random rng(0);
     Points a, b;
@@ -187,10 +191,15 @@ int main() {
     const double t_fast = median_ms(201, [&] { fast = lcec::mutual_nearest_within(a, b, kGate); });
     const bool equal = same(slow, fast) && same(from_stored, fast) && same(from_tree, fast);
     all_equal = all_equal && equal;
+    if (n == 2000) t_goal = t_fast;
     std::printf("%6d %6zu | %11.3f %11.3f %13.3f %11.3f | %8zu %8zu %6s | %6.1fx %8.1fx\n", n, b.size(), t_slow, t_stored, t_tree, t_fast,
                 fast.size(), slow.size(), equal ? "yes" : "NO", t_slow / t_fast, t_tree / t_fast);
   }
-  std::printf("goal: grid <= 0.6 ms at 2000 x 2400 (issue: stored matrix 6.6 ms, nanoflann 0.6 ms, grid 0.2 ms)\n");
+  const bool goal_met = t_goal <= 0.6;
+  std::printf("goal: grid <= 0.6 ms at 2000 x 2400 (issue: stored matrix 6.6 ms, nanoflann 0.6 ms, grid 0.2 ms): %s (%.3f ms)\n",
+              goal_met ? "MET" : "NOT MET", t_goal);
   const bool corners_equal = bench_corner_matching();
-  return all_equal && corners_equal ? 0 : 1;
+  if (!all_equal || !corners_equal) std::printf("FAILED: a fast path and its brute force differ\n");
+  if (!goal_met) std::printf("missed goal: grid <= 0.6 ms at 2000 x 2400\n");
+  return all_equal && corners_equal && goal_met ? 0 : 1;
 }
