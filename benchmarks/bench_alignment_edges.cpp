@@ -13,6 +13,10 @@
 ///      (DIST_L2, DIST_MASK_PRECISE) of the same all-edges map and of the 8 bin maps, with the
 ///      ratio; accuracy: edge pixels shared with cv::Canny (Jaccard, and within 1 px), and the
 ///      max |DT difference| vs OpenCV per bin (both exact EDTs: expected ~0).
+/// Like for like: both sides start from the same edge map and run on one thread
+/// (cv::setNumThreads(1)); the OpenCV DT times include making its inputs from that map (the
+/// inverted all-edges map; the 8 bin maps), as lcec's DTs pick their edges themselves.
+/// Exit status 1 when the DTs disagree or the pyramid goal is missed, after printing everything.
 
 #include <algorithm>
 #include <chrono>
@@ -194,21 +198,26 @@ int main() {
       if (b) theirs_near += near(is_ours, x, y);
     }
   // Distance transforms: OpenCV measures the distance to the nearest ZERO pixel.
-  cv::Mat all_zero_at_edges(h, w, CV_8UC1), cv_dt;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) all_zero_at_edges.at<std::uint8_t>(y, x) = edges.edges(x, y) != 0 ? 0 : 255;
-  const double t_cv_dt1 = median_ms(runs, [&] { cv::distanceTransform(all_zero_at_edges, cv_dt, cv::DIST_L2, cv::DIST_MASK_PRECISE); });
+  const cv::Mat edge_mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(edges.edges.data()));
+  const cv::Mat orientation_mat(h, w, CV_8UC1, const_cast<std::uint8_t*>(edges.orientation.data()));
+  cv::Mat all_zero_at_edges, cv_dt;
+  const double t_cv_dt1 = median_ms(runs, [&] {
+    cv::compare(edge_mat, 0, all_zero_at_edges, cv::CMP_EQ);
+    cv::distanceTransform(all_zero_at_edges, cv_dt, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  });
+  // Bin b takes the edges of bins b - 1, b and b + 1 (mod 8), as oriented_distance_transforms.
   std::vector<cv::Mat> bin_inputs(8), bin_dts(8);
-  for (int b = 0; b < 8; ++b) {
-    bin_inputs[static_cast<std::size_t>(b)] = cv::Mat(h, w, CV_8UC1);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const int d = ((edges.orientation(x, y) - b) % 8 + 8) % 8;
-        const bool accepted = edges.edges(x, y) != 0 && (d == 0 || d == 1 || d == 7);
-        bin_inputs[static_cast<std::size_t>(b)].at<std::uint8_t>(y, x) = accepted ? 0 : 255;
-      }
-  }
+  for (cv::Mat& input : bin_inputs) input.create(h, w, CV_8UC1);
   const double t_cv_dt8 = median_ms(runs, [&] {
+    for (cv::Mat& input : bin_inputs) input.setTo(255);
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* e = edge_mat.ptr<std::uint8_t>(y);
+      const std::uint8_t* o = orientation_mat.ptr<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) {
+        if (e[x] == 0) continue;
+        for (const int d : {7, 0, 1}) bin_inputs[static_cast<std::size_t>((o[x] + d) % 8)].ptr<std::uint8_t>(y)[x] = 0;
+      }
+    }
     for (int b = 0; b < 8; ++b)
       cv::distanceTransform(bin_inputs[static_cast<std::size_t>(b)], bin_dts[static_cast<std::size_t>(b)], cv::DIST_L2, cv::DIST_MASK_PRECISE);
   });
@@ -232,13 +241,16 @@ int main() {
   std::printf("edge agreement with cv::Canny: %.1f%% identical pixels (Jaccard); %.1f%% of lcec's within 1 px of OpenCV's, %.1f%% of OpenCV's within 1 px of lcec's\n",
               100.0 * both / std::max(either, 1L), 100.0 * ours_near / std::max(ours, 1L), 100.0 * theirs_near / std::max(theirs, 1L));
   std::printf("  (OpenCV rounds the blurred image to 8 bits; lcec keeps it in float: differences are threshold ties)\n");
+  std::printf("like for like: the same image and edge map, 1 thread each; OpenCV's DT times include making its input maps;\n"
+              "  canny: OpenCV on the 8-bit image, lcec on its float copy (converted untimed), also giving orientation bins\n");
   const bool dt_ok = max_diff_all < 1e-3 && max_diff_bins < 1e-3;
   std::printf("DT agreement with OpenCV (both exact): %s\n", dt_ok ? "OK" : "MISMATCH");
 #else
   std::printf("OpenCV (core + imgproc) not found: peer comparison skipped\n");
   const bool dt_ok = true;
 #endif
-  std::printf("goal: pyramid (3 levels, canny + 8 DTs) <= 30 ms per 1242x375 frame: %s (%.2f ms)\n", t_pyramid <= 30 ? "MET" : "NOT MET",
-              t_pyramid);
-  return dt_ok ? 0 : 1;
+  const bool goal_met = t_pyramid <= 30;
+  std::printf("goal: pyramid (3 levels, canny + 8 DTs) <= 30 ms per 1242x375 frame: %s (%.2f ms)\n", goal_met ? "MET" : "NOT MET", t_pyramid);
+  if (!goal_met) std::printf("missed goal: pyramid <= 30 ms per frame\n");
+  return dt_ok && goal_met ? 0 : 1;
 }
