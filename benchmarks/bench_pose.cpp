@@ -733,8 +733,8 @@ int main() {
     std::snprintf(name, sizeof name, "RANSAC N = %d / %.0f %%", goal.count, 100 * goal.outlier_ratio);
     if (!fast) missed.push_back(std::string(name) + " time");
     if (!reliable) missed.push_back(std::string(name) + " failures");
-    std::printf("  RANSAC N = %d / %.0f %%: %.3f ms (goal <= %.1f) %s; failures %d %s", goal.count, 100 * goal.outlier_ratio,
-                lcec_row.median_ms, goal.budget_ms, fast ? "MET" : "MISSED", lcec_row.failures, reliable ? "MET" : "MISSED");
+    std::printf("  %s: %.3f ms (goal <= %.1f) %s; failures %d %s", name, lcec_row.median_ms, goal.budget_ms, fast ? "MET" : "MISSED",
+                lcec_row.failures, reliable ? "MET" : "MISSED");
     if (std::isfinite(best_rotation)) {
       // "at least as good": within 5 % of the best peer's median (a margin for trial-to-trial noise)
       const bool accurate = lcec_row.median_rotation_deg <= 1.05 * best_rotation && lcec_row.median_translation_cm <= 1.05 * best_translation;
@@ -746,15 +746,16 @@ int main() {
     }
   }
   for (const JointResults& r : joint_results) {
-    std::printf("  joint 20k from %.0f deg / %.0f cm: lcec Cauchy %.3f ms (goal <= 5) %s, DepthWeighted %.3f ms %s; %.4f deg / %.3f cm%s",
-                r.angle_deg, 100 * r.distance_m, r.lcec_cauchy_ms, r.lcec_cauchy_ms <= 5.0 ? "MET" : "MISSED", r.lcec_depth_ms,
-                r.lcec_depth_ms <= 5.0 ? "MET" : "MISSED", r.lcec_rotation_deg, r.lcec_translation_cm, r.lcec_ok ? "" : " NOT OK");
-    if (std::isfinite(r.ceres_best_ms)) std::printf("; Ceres (best) %.1fx slower", r.ceres_best_ms / r.lcec_cauchy_ms);
-    std::printf("\n");
     char name[64];
     std::snprintf(name, sizeof name, "joint 20k from %.0f deg / %.0f cm", r.angle_deg, 100 * r.distance_m);
-    if (!(r.lcec_cauchy_ms <= 5.0)) missed.push_back(std::string(name) + " Cauchy time");
-    if (!(r.lcec_depth_ms <= 5.0)) missed.push_back(std::string(name) + " DepthWeighted time");
+    const bool cauchy_fast = r.lcec_cauchy_ms <= 5.0, depth_fast = r.lcec_depth_ms <= 5.0;
+    std::printf("  %s: lcec Cauchy %.3f ms (goal <= 5) %s, DepthWeighted %.3f ms %s; %.4f deg / %.3f cm%s", name, r.lcec_cauchy_ms,
+                cauchy_fast ? "MET" : "MISSED", r.lcec_depth_ms, depth_fast ? "MET" : "MISSED", r.lcec_rotation_deg, r.lcec_translation_cm,
+                r.lcec_ok ? "" : " NOT OK");
+    if (std::isfinite(r.ceres_best_ms)) std::printf("; Ceres (best) %.1fx slower", r.ceres_best_ms / r.lcec_cauchy_ms);
+    std::printf("\n");
+    if (!cauchy_fast) missed.push_back(std::string(name) + " Cauchy time");
+    if (!depth_fast) missed.push_back(std::string(name) + " DepthWeighted time");
   }
   std::printf("\ntotal wall time %.1f s; load average %s at the end\n", elapsed_ms(run_start, Clock::now()) / 1000.0, load_average().c_str());
   if (missed.empty()) return 0;
