@@ -7,6 +7,7 @@ option(LCEC_BUILD_BENCHMARKS "Build lcec's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(LCEC_WITH_IO "Provide lcec::io (image files through Debian's libstb-dev)" ON)
 option(LCEC_WARNINGS_AS_ERRORS "Treat warnings in lcec's own targets as errors" OFF)
 option(LCEC_INSTALL "Install lcec's headers, lcec::compiled and the CMake package" ${PROJECT_IS_TOP_LEVEL})
+option(LCEC_BUILD_FUZZERS "Build the libFuzzer harnesses in tests/fuzz (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 
@@ -102,6 +103,9 @@ if(LCEC_BUILD_EXAMPLES)
 endif()
 if(LCEC_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(LCEC_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Install + export so that find_package(lcec) works.
