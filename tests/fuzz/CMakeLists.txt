@@ -35,3 +35,8 @@ target_include_directories(fuzz_image SYSTEM PRIVATE ${Stb_INCLUDE_DIR})
 
 # All of them and nothing else: cmake --build <build> --target lcec_fuzzers
 add_custom_target(lcec_fuzzers DEPENDS ${lcec_fuzzers})
+
+# Writes the committed seed corpora (see its first lines); built only when asked for.
+add_executable(fuzz_make_corpus EXCLUDE_FROM_ALL make_corpus.cpp)
+target_link_libraries(fuzz_make_corpus PRIVATE lcec::io)
+lcec_target_warnings(fuzz_make_corpus)
