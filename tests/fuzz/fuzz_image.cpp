@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Small images also go through write_png and back, which must give the same pixels
     // (larger ones would make the PNG encoder most of each run).
     if (image.size() > 64 * 64) return;
-    const std::string png = (lcec::fuzz::scratch_folder() / "round_trip.png").string();
+    const std::string png = lcec::fuzz::fresh_scratch_path("round_trip.png");
     lcec::write_png(png, image);
     const lcec::Image<lcec::Rgb8> back = lcec::read_image_rgb(png);
     if (back.width() != image.width() || back.height() != image.height()) std::abort();

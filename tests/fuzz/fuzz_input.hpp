@@ -31,11 +31,21 @@ inline const std::filesystem::path& scratch_folder() {
   return folder.path;
 }
 
+/// The path of scratch file `name`, with no file there. Each input goes to a new file because
+/// ext4 writes a file that is truncated and rewritten through to the disk on close
+/// (auto_da_alloc), which made the runs ten times slower.
+inline std::string fresh_scratch_path(const std::string& name) {
+  const std::filesystem::path path = scratch_folder() / name;
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  return path.string();
+}
+
 /// Writes `size` bytes to the scratch file `name` and returns its path. Aborts when the write
 /// fails: a harness that fed the readers a missing file would fuzz nothing but the IoError.
 inline std::string write_scratch(const std::string& name, const std::uint8_t* data, std::size_t size) {
-  const std::string path = (scratch_folder() / name).string();
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  const std::string path = fresh_scratch_path(name);
+  std::ofstream out(path, std::ios::binary);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   out.close();
   if (!out) std::abort();
