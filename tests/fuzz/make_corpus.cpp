@@ -240,7 +240,7 @@ void image_corpus(const fs::path& dir) {
   // with 89 of them present, then EOI: 114 bytes.
   std::string jpeg = "\xFF\xD8\xFF\xC4";
   const int values = 89;
-  put<std::uint8_t>(jpeg, 0);
+  put<std::uint8_t>(jpeg, 0);  // segment length, big-endian
   put<std::uint8_t>(jpeg, static_cast<std::uint8_t>(2 + 1 + 16 + values));
   put<std::uint8_t>(jpeg, 0x00);  // DC table 0
   jpeg += std::string(16, '\x11');
