@@ -1,6 +1,7 @@
 // Writes the fuzzers' seed corpora, tests/fuzz/corpus/<harness>/: small valid files of each
 // format (made up here, none taken from a data set) and the regression inputs regress-<n>-*
-// of issue 16. The corpora are committed; rerun this after changing it:
+// of issue 16. The corpora are committed; rerun this after changing it (it leaves the other
+// files alone: the unnumbered regress-* inputs are the fuzzers' own finds, kept as found):
 //   cmake --build build/fuzz --target fuzz_make_corpus && build/fuzz/tests/fuzz/fuzz_make_corpus tests/fuzz/corpus
 
 #include <stb_image_write.h>
