@@ -44,11 +44,14 @@ declare -A max_len=([image]=16384 [pcd]=8192)
 options=(-timeout=10 -rss_limit_mb=2048)
 
 if [[ $mode == check ]]; then
+  work="$build_dir/fuzz-check"
+  rm -rf "$work"
+  mkdir -p "$work"
+  log="$work/log"
   failed=0
   for name in "${harnesses[@]}"; do
     for input in tests/fuzz/corpus/"$name"/*; do
-      log="$build_dir/fuzz-check.log"
-      if TMPDIR="$build_dir" "$build_dir/tests/fuzz/fuzz_$name" "${options[@]}" "$input" >"$log" 2>&1; then
+      if TMPDIR="$work" "$build_dir/tests/fuzz/fuzz_$name" "${options[@]}" "$input" >"$log" 2>&1; then
         echo "ok     $input"
       else
         echo "CRASH  $input: $(grep -m1 -E 'SUMMARY|ERROR: libFuzzer' "$log" || tail -n1 "$log")"
