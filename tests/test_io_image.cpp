@@ -648,6 +648,11 @@ TEST_CASE("a JPEG written by stb decodes; one whose Huffman table has more than 
     CHECK(contains(message, bad_path));
     CHECK(contains(message, "Huffman table of 300 codes"));
   }
+  // Cut inside the segment: stb would read zeros for the rest of the table (found by
+  // fuzz_image: counts summing to over 256 in a segment longer than the file).
+  std::vector<std::uint8_t> cut(hostile.begin(), hostile.begin() + 40);
+  write_bytes(bad_path, cut);
+  for (const std::string& message : format_errors_of_all_readers(bad_path)) CHECK(contains(message, "runs past the end of the file"));
   // A segment with a table class of 2 is refused as well.
   hostile[6] = 0x20;
   write_bytes(bad_path, hostile);

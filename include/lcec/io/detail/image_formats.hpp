@@ -53,8 +53,10 @@ inline ImageFormat sniff_image_format(const std::vector<std::uint8_t>& bytes, co
 }
 
 /// Walks a JPEG's marker segments (and over the entropy-coded data after each SOS) and
-/// checks each DHT table: class 0 or 1, slot 0..3, at most 256 codes, all inside the
-/// segment. Throws FormatError naming the file and the byte offset.
+/// checks that each segment is in the file and each DHT table has class 0 or 1, slot 0..3,
+/// at most 256 codes, all inside its segment. Entropy-coded data may be cut short (the
+/// decoder fills the rest with zeros, within ImageLimits). Throws FormatError naming the
+/// file and the byte offset.
 inline void check_jpeg_segments(const std::vector<std::uint8_t>& bytes, const std::string& path, const std::string& what) {
   const auto corrupt = [&](std::size_t offset, const std::string& problem) {
     return FormatError(what + " '" + path + "': corrupt JPEG at byte " + std::to_string(offset) + ": " + problem);
@@ -64,15 +66,18 @@ inline void check_jpeg_segments(const std::vector<std::uint8_t>& bytes, const st
   while (at < size) {
     if (bytes[at] != 0xFF) throw corrupt(at, "expected a marker");
     while (at < size && bytes[at] == 0xFF) ++at;  // fill bytes
-    if (at >= size) break;
+    // stb reads zeros past the end, so a cut segment is refused here, whatever it holds.
+    if (at >= size) throw corrupt(at, "the file ends inside a marker (truncated)");
     const std::uint8_t marker = bytes[at++];
     if (marker == 0xD9) return;                                        // EOI
     if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) continue;  // no length field
-    if (at + 2 > size) break;
+    if (at + 2 > size) throw corrupt(at, "the file ends inside a segment length (truncated)");
     const std::size_t length = (std::size_t{bytes[at]} << 8) | bytes[at + 1];
     if (length < 2) throw corrupt(at, "segment length " + std::to_string(length));
     const std::size_t end = at + length;
-    if (end > size) break;  // truncated: the decoder reports it
+    if (end > size) {
+      throw corrupt(at, "a segment of " + std::to_string(length) + " bytes runs past the end of the file (truncated)");
+    }
     if (marker == 0xC4) {
       for (std::size_t table = at + 2; table < end;) {
         const int table_class = bytes[table] >> 4, slot = bytes[table] & 15;
