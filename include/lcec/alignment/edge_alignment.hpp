@@ -135,7 +135,9 @@ struct EdgeAlignmentOptions {
 
   /// false: no grids, only the refinement from the start (a local alignment).
   bool global_search = true;
-  int num_threads = 0;  ///< 0 = hardware concurrency
+  /// 0 = hardware concurrency. Except at 1, the camera model is called from several threads
+  /// at once (prepare_edge_frames, align_edges); at 1 only from the calling thread.
+  int num_threads = 0;
 
   void validate() const {
     canny.validate();

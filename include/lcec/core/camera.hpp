@@ -17,6 +17,10 @@
 /// lets the quality verdict test the intrinsics (pipeline/quality.hpp); without it that
 /// check is skipped.
 ///
+/// The stages that run in parallel (num_threads != 1) call these const members from several
+/// threads at once: a model must be safe to use concurrently through a const reference, as
+/// PinholeCamera is (it only reads its parameters).
+///
 /// Pixel convention: pixel (u, v) = (0, 0) is the centre of the top-left pixel; the image
 /// covers [-0.5, width - 0.5) x [-0.5, height - 0.5). Camera frame: x right, y down, z forward.
 

@@ -77,6 +77,7 @@ struct DpcmOptions {
   bool remove_ground_for_depth = true;
   GroundOptions ground{};
   /// Views matched in parallel; 0 = hardware concurrency. Results are the same at any count.
+  /// Except at 1, the segmenter and the camera model are called from several threads at once.
   int num_threads = 0;
 
   void validate() const {
@@ -401,6 +402,9 @@ ViewMatches<typename Camera::scalar> match_view(const Cloud& cloud, const Camera
 /// scene discriminator or placed around a registered estimate.
 /// Throws InvalidArgument for an empty or non-finite cloud, an image that is not the camera's
 /// size, a depth map of the wrong size, a bad mask from the segmenter, or bad options.
+/// `segmenter` and `camera` are called from `options.num_threads` threads at once, so must be
+/// safe to call concurrently (from the calling thread only when num_threads = 1);
+/// `depth_estimator` is called once, from the calling thread.
 template <class Cloud, class Camera, class Segmenter = GraphSegmenter, class DepthEstimator = NoDepthEstimator>
 DpcmResult<typename Camera::scalar> dual_path_matching(const Cloud& cloud, const Image<Rgb8>& image, const Camera& camera,
                                                        const std::vector<Isometry3<typename Camera::scalar>>& intensity_views,

@@ -64,7 +64,8 @@ struct CalibrationOptions {
   /// `unreliable`, not `success`.
   QualityOptions quality{};
   /// Threads for scenes, views and hypotheses; 0 = hardware concurrency. The result is the
-  /// same at any count. Overrides the num_threads of the nested blocks.
+  /// same at any count. Overrides the num_threads of the nested blocks. Except at 1,
+  /// the segmenter, depth estimator and camera model are called concurrently (see Calibrator).
   int num_threads = 0;
 
   /// Throws InvalidArgument naming the bad field (nested blocks name their own).

@@ -156,7 +156,10 @@ CalibrationResult<Scalar> solve_calibration(const std::vector<CalibrationScene<S
 ///   for (...) calibrator.add_scene(cloud, image);
 ///   const CalibrationResult<double> result = calibrator.solve();
 /// `Segmenter` and `DepthEstimator` follow segmentation/concepts.hpp; without a depth
-/// estimator the spatial pathway is off.
+/// estimator the spatial pathway is off. solve() calls the segmenter, the depth estimator and
+/// the camera model from worker threads, several at once (scenes and views run in parallel):
+/// they must be safe to call concurrently. With CalibrationOptions::num_threads = 1 they are
+/// called from the thread calling solve() only.
 template <class Scalar = double, class Segmenter = GraphSegmenter, class DepthEstimator = NoDepthEstimator,
           class Camera = PinholeCamera<Scalar>>
 class Calibrator {
@@ -187,7 +190,10 @@ class Calibrator {
     }
   }
 
-  /// Called during solve() from worker threads (one call at a time) with each stage's news.
+  /// Called during solve() with each stage's news, from solve()'s thread and from worker
+  /// threads but one call at a time (solve() serialises them), so it need not be thread-safe
+  /// itself; what it shares with other threads of yours it must guard. With
+  /// CalibrationOptions::num_threads = 1 every call comes from solve()'s thread.
   void set_progress(Progress progress) { progress_ = std::move(progress); }
 
   /// Stores a copy of the scene (the image at the working resolution). Throws InvalidArgument

@@ -163,7 +163,9 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vec
 /// Judges T (the joint result) against the independent estimates: `scene_pnp[t]` is scene
 /// t's own PnP pose (first = false: it has none), `frames` the scenes' edge frames (may be
 /// empty: no edge signals). Never throws for data it cannot judge: the
-/// verdict is `not_enough_evidence` with the reason.
+/// verdict is `not_enough_evidence` with the reason. `camera` (and its with_focal_scale
+/// copies) is called from `num_threads` threads at once (0: hardware concurrency; 1: the
+/// calling thread only).
 template <class Scalar, class Camera>
 QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>& T_coarse, const std::vector<std::pair<bool, Isometry3<Scalar>>>& scene_pnp,
                              std::vector<EdgeFrame<Scalar>> frames, const Camera& camera, const EdgeAlignmentOptions& edge_options,

@@ -80,7 +80,8 @@ struct MultiSceneOptions {
   DepthWeightedLoss loss{};
   DepthFactorOptions depth_factors{};
   LmOptions lm{};
-  /// Threads over scenes; 0: hardware concurrency.
+  /// Threads over scenes; 0: hardware concurrency. Except at 1, the camera model is called
+  /// from several threads at once; at 1 only from the calling thread.
   int num_threads = 0;
 
   void validate() const {
@@ -208,7 +209,9 @@ ScenePose<typename Camera::scalar> solve_scene_pose(const SceneCorrespondences<t
 }
 
 /// Eq. (9)–(10) over all scenes, plus `extra_terms` (any term of the gauss_newton.hpp
-/// contract, e.g. dense edge terms) in the joint refinement.
+/// contract, e.g. dense edge terms) in the joint refinement. `extra_terms` is called from
+/// the calling thread only (the joint refinement is serial); `camera` from
+/// `options.num_threads` threads at once.
 template <class Camera, class ExtraTerms>
 MultiSceneResult<typename Camera::scalar> solve_multi_scene(const std::vector<SceneCorrespondences<typename Camera::scalar>>& scenes,
                                                             const Camera& camera, const MultiSceneOptions& options,

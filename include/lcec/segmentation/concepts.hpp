@@ -7,6 +7,11 @@
 ///    (2 channels) when `segmenter_channels(segmenter, kind)` says 2 (see below).
 ///  - DepthEstimator: `Image<float> operator()(const Image<Rgb8>& rgb)`: relative depth, any
 ///    monotone scale (normalised inside lcec).
+///
+/// Both are called through a const reference. Where a stage runs them in parallel (the
+/// Calibrator, dual_path_matching; their docs say which), calls come from several threads at
+/// once, so they must be safe to call concurrently; with num_threads = 1 every call comes
+/// from the calling thread.
 
 #include <type_traits>
 #include <utility>
