@@ -2,7 +2,20 @@
 /// \file
 /// Reproducible random numbers. Every random choice in lcec draws from a `Random` seeded
 /// from the options (default 0). The standard distributions are avoided on purpose: their
-/// output differs between standard libraries, ours is the same everywhere.
+/// output differs between standard libraries. Here:
+///  - next(), below() and uniform() are integer arithmetic and exact scaling: bit-identical
+///    on every platform and compiler.
+///  - uniform(lo, hi) rounds a multiply and an add, bit-identical as well unless the compiler
+///    fuses them into one FMA (GCC does by default on targets with FMA: AArch64, x86-64 with
+///    -mfma or -march=haswell; -ffp-contract=off stops it) or rounds through x87 extended
+///    precision. Ranges whose width is a power of two, as in uniform(-3, 5), multiply exactly
+///    and are immune.
+///  - normal() is exact but for std::log and std::cos, which the standard leaves to the maths
+///    library. glibc 2.36 on x86-64 returns the correctly rounded value for all but 0.08%
+///    (log) and 0.14% (cos) of normal()'s arguments and is within 0.52 ulp for all (checked
+///    against quad precision over 3 x 10^6 draws), so another library may change a normal()
+///    value in its last bits; how many draws it takes (two uniforms) never changes, so later
+///    draws are unaffected.
 
 #include <cmath>
 #include <cstdint>
@@ -32,7 +45,8 @@ class Random {
   }
 
   /// Uniform integer in [0, n) for n >= 1, without modulo bias (Lemire's multiply-shift with
-  /// rejection).
+  /// rejection). below(0) returns 0 and consumes one draw, as below(1) does: the product is 0,
+  /// so the rejection branch and its division are never reached.
   std::uint32_t below(std::uint32_t n) noexcept {
     std::uint64_t product = (next() >> 32) * n;
     auto low = static_cast<std::uint32_t>(product);
