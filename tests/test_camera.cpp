@@ -2,8 +2,7 @@
 
 #include <doctest/doctest.h>
 
-#include <random>
-
+#include "lcec/core/random.hpp"
 #include "test_helpers.hpp"
 
 using lcec::test::tolerance;
@@ -54,11 +53,11 @@ TEST_CASE_TEMPLATE("unproject inverts project, with and without distortion", S, 
   using Vec2 = Eigen::Matrix<S, 2, 1>;
   using Vec3 = Eigen::Matrix<S, 3, 1>;
   for (const auto& camera : {kitti_like_camera<S>(), distorted_camera<S>()}) {
-    std::mt19937 rng(42);
-    std::uniform_real_distribution<double> u(0, camera.width() - 1), v(0, camera.height() - 1);
+    lcec::Random rng(42);
     double worst = 0;
     for (int i = 0; i < 2000; ++i) {
-      const Vec2 uv(static_cast<S>(u(rng)), static_cast<S>(v(rng)));
+      // Braces: a braced list is evaluated in order, a call's arguments are not.
+      const Vec2 uv{static_cast<S>(rng.uniform(0, camera.width() - 1)), static_cast<S>(rng.uniform(0, camera.height() - 1))};
       const Vec3 ray = camera.unproject(uv);
       REQUIRE(ray.allFinite());
       CHECK(ray.z() == S(1));
@@ -75,10 +74,9 @@ TEST_CASE_TEMPLATE("distortion round trip on normalised coordinates and the vali
   using Vec2 = Eigen::Matrix<S, 2, 1>;
   const auto camera = distorted_camera<S>();
   const auto& d = camera.distortion();
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> coordinate(-0.8, 0.8);
+  lcec::Random rng(7);
   for (int i = 0; i < 2000; ++i) {
-    const Vec2 n(static_cast<S>(coordinate(rng)), static_cast<S>(coordinate(rng) * 0.4));
+    const Vec2 n{static_cast<S>(rng.uniform(-0.8, 0.8)), static_cast<S>(rng.uniform(-0.8, 0.8) * 0.4)};
     Vec2 recovered;
     REQUIRE(d.undistort(d.distort(n), recovered));
     LCEC_CHECK_NEAR(recovered, n, tolerance<S>(1e-5, 1e-12));
@@ -99,11 +97,10 @@ TEST_CASE_TEMPLATE("distortion Jacobian and projection Jacobian against central 
   // Differences in double against the double model; the float model's analytic values must agree.
   const auto camera_d = distorted_camera<double>();
   const auto camera = distorted_camera<S>();
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> normalised(-0.8, 0.8), z(2, 40);
+  lcec::Random rng(3);
   for (int i = 0; i < 200; ++i) {
-    const double depth = z(rng);
-    const Eigen::Vector3d p(normalised(rng) * depth, 0.4 * normalised(rng) * depth, depth);
+    const double depth = rng.uniform(2, 40);
+    const Eigen::Vector3d p{rng.uniform(-0.8, 0.8) * depth, 0.4 * rng.uniform(-0.8, 0.8) * depth, depth};
     Eigen::Vector2d uv = Eigen::Vector2d::Zero();
     Eigen::Matrix<double, 2, 3> J_numeric;
     const double h = 1e-6;

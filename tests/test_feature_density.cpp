@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <random>
 #include <vector>
 
+#include "lcec/core/random.hpp"
 #include "lcec/discriminator/feature_density.hpp"
 #include "test_helpers.hpp"
 
@@ -63,16 +63,17 @@ TEST_CASE_TEMPLATE("feature_density: overlapping and non-rectangular masks, unio
 }
 
 TEST_CASE("feature_density: union matches a brute-force count on random overlapping masks") {
-  std::mt19937 rng(7);
-  std::uniform_int_distribution<int> coordinate(-20, 40), size(1, 25), bit(0, 2);
+  lcec::Random rng(7);
+  const auto coordinate = [&rng] { return -20 + static_cast<int>(rng.below(61)); };  // [-20, 40]
+  const auto size = [&rng] { return 1 + static_cast<int>(rng.below(25)); };          // [1, 25]
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<lcec::Mask> masks;
     std::vector<int> corners;
     const int count = 2 + trial % 6;
     for (int i = 0; i < count; ++i) {
       lcec::Mask m;
-      m.box = lcec::BoxI{coordinate(rng), coordinate(rng), size(rng), size(rng)};
-      for (int k = 0; k < m.box.width * m.box.height; ++k) m.bits.push_back(static_cast<std::uint8_t>(bit(rng) != 0 ? 1 : 0));
+      m.box = lcec::BoxI{coordinate(), coordinate(), size(), size()};
+      for (int k = 0; k < m.box.width * m.box.height; ++k) m.bits.push_back(static_cast<std::uint8_t>(rng.below(3) != 0 ? 1 : 0));
       m.bits[0] = 1;  // never empty
       m.area = 0;
       for (std::uint8_t b : m.bits) m.area += b;

@@ -4,15 +4,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
-#include <random>
 #include <string>
 #include <tuple>
 #include <type_traits>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
+#include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/pose/robust_cost.hpp"
 #include "test_helpers.hpp"
@@ -61,22 +62,21 @@ lcec::Isometry3d truth_pose() {
   return T;
 }
 
-Eigen::Vector3d random_unit(std::mt19937& rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
+Eigen::Vector3d random_unit(lcec::Random& rng) {
   Eigen::Vector3d a;
   do {
     // one draw per statement: the order of evaluation of function arguments is unspecified
     // (GCC and Clang differ), and the data must not depend on the compiler
-    a.x() = normal(rng);
-    a.y() = normal(rng);
-    a.z() = normal(rng);
+    a.x() = rng.normal();
+    a.y() = rng.normal();
+    a.z() = rng.normal();
   } while (a.norm() < 1e-3);
   return a.normalized();
 }
 
 /// The truth rotated by `angle` (radians) about a random axis and shifted by `distance`
 /// (metres) in a random direction, both in the camera frame.
-lcec::Isometry3d perturbed(const lcec::Isometry3d& T, std::mt19937& rng, double angle, double distance) {
+lcec::Isometry3d perturbed(const lcec::Isometry3d& T, lcec::Random& rng, double angle, double distance) {
   lcec::Isometry3d out = T;
   out.linear() = lcec::so3_exp(Eigen::Vector3d(angle * random_unit(rng))) * T.linear();
   out.translation() = T.translation() + distance * random_unit(rng);
@@ -101,29 +101,25 @@ struct Scene {
 /// `n` points seen by `camera` at random pixels and depths 4..40 m, measured with Gaussian
 /// pixel noise (sigma `noise_px` per axis); a fraction `outliers` of the measurements are
 /// replaced by pixels uniform in the image.
-Scene make_scene(std::mt19937& rng, const lcec::PinholeCamerad& camera, const lcec::Isometry3d& T_camera_lidar, int n, double noise_px,
+Scene make_scene(lcec::Random& rng, const lcec::PinholeCamerad& camera, const lcec::Isometry3d& T_camera_lidar, int n, double noise_px,
                  double outliers = 0.0) {
-  std::uniform_real_distribution<double> u(10.0, camera.width() - 10.0), v(10.0, camera.height() - 10.0), depth(4.0, 40.0);
-  std::uniform_real_distribution<double> anywhere_u(-0.5, camera.width() - 0.5), anywhere_v(-0.5, camera.height() - 0.5);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::normal_distribution<double> noise(0.0, noise_px > 0 ? noise_px : 1.0);
   const lcec::Isometry3d T_lidar_camera = T_camera_lidar.inverse();
   Scene scene;
   while (static_cast<int>(scene.points_lidar.size()) < n) {
     Eigen::Vector2d uv;
-    uv.x() = u(rng);
-    uv.y() = v(rng);
-    const Eigen::Vector3d p_camera = depth(rng) * camera.unproject(uv);
+    uv.x() = rng.uniform(10.0, camera.width() - 10.0);
+    uv.y() = rng.uniform(10.0, camera.height() - 10.0);
+    const Eigen::Vector3d p_camera = rng.uniform(4.0, 40.0) * camera.unproject(uv);
     Eigen::Vector2d seen;
     if (!camera.project(p_camera, seen)) continue;
     if (noise_px > 0) {
-      seen.x() += noise(rng);
-      seen.y() += noise(rng);
+      seen.x() += noise_px * rng.normal();
+      seen.y() += noise_px * rng.normal();
     }
-    const bool outlier = unit(rng) < outliers;
+    const bool outlier = rng.uniform() < outliers;
     if (outlier) {
-      seen.x() = anywhere_u(rng);
-      seen.y() = anywhere_v(rng);
+      seen.x() = rng.uniform(-0.5, camera.width() - 0.5);
+      seen.y() = rng.uniform(-0.5, camera.height() - 0.5);
     }
     scene.points_lidar.push_back(T_lidar_camera * p_camera);
     scene.pixels.push_back(seen);
@@ -197,7 +193,7 @@ lcec::LmResult<S> refine(const lcec::Isometry3d& T_initial, const Terms& terms, 
 }  // namespace
 
 TEST_CASE_TEMPLATE("ReprojectionTerm: normal equations equal those of numeric Jacobians", S, float, double) {
-  std::mt19937 rng(1001);
+  lcec::Random rng(1001);
   const lcec::Isometry3d T_true = truth_pose();
   for (const bool distorted : {false, true}) {
     CAPTURE(distorted);
@@ -207,9 +203,8 @@ TEST_CASE_TEMPLATE("ReprojectionTerm: normal equations equal those of numeric Ja
     // one point behind the camera: a fixed cost, no gradient, not counted
     scene.points_lidar.push_back(T_true.inverse() * Eigen::Vector3d(0.5, 0.2, -3.0));
     scene.pixels.emplace_back(600.0, 300.0);
-    std::uniform_real_distribution<double> factor(1.7, 2.7);
     std::vector<double> factors_d;
-    for (std::size_t i = 0; i < scene.points_lidar.size(); ++i) factors_d.push_back(factor(rng));
+    for (std::size_t i = 0; i < scene.points_lidar.size(); ++i) factors_d.push_back(rng.uniform(1.7, 2.7));
     std::vector<S> factors;
     for (double f : factors_d) factors.push_back(static_cast<S>(f));
     const CastScene<S> data = cast_scene<S>(scene);
@@ -288,7 +283,7 @@ static_assert(!lcec::is_lm_term_v<std::vector<int>, double>);
 }  // namespace
 
 TEST_CASE_TEMPLATE("ReprojectionTerm: the inlined pinhole path equals the generic project_with_jacobian path", S, float, double) {
-  std::mt19937 rng(1003);
+  lcec::Random rng(1003);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera_d = make_camera<double>(false);
   const lcec::PinholeCamera<S> camera = camera_d.cast<S>();
@@ -303,8 +298,7 @@ TEST_CASE_TEMPLATE("ReprojectionTerm: the inlined pinhole path equals the generi
     for (int i = 0; i < n; i += 7) scene.points_lidar[static_cast<std::size_t>(i)] = T_true.inverse() * Eigen::Vector3d(0.3, 0.1, -2.0 - i);
     const CastScene<S> data = cast_scene<S>(scene);
     std::vector<S> factors;
-    std::uniform_real_distribution<double> factor(1.7, 2.7);
-    for (int i = 0; i < n; ++i) factors.push_back(static_cast<S>(factor(rng)));
+    for (int i = 0; i < n; ++i) factors.push_back(static_cast<S>(rng.uniform(1.7, 2.7)));
     const lcec::DepthWeightedLoss loss{};
     const lcec::ReprojectionTerm fast(camera, data.points_lidar, data.pixels, loss, factors);
     const lcec::ReprojectionTerm<S, WrappedCamera<S>, lcec::DepthWeightedLoss> generic(wrapped, data.points_lidar, data.pixels, loss,
@@ -326,7 +320,7 @@ TEST_CASE_TEMPLATE("ReprojectionTerm: the inlined pinhole path equals the generi
 }
 
 TEST_CASE("ReprojectionTerm: J^T W r is the gradient of cost() through perturb_left") {
-  std::mt19937 rng(1002);
+  lcec::Random rng(1002);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera = make_camera<double>(true);
   const Scene scene = make_scene(rng, camera, T_true, 60, 1.0, 0.2);
@@ -350,7 +344,7 @@ TEST_CASE("ReprojectionTerm: J^T W r is the gradient of cost() through perturb_l
 }
 
 TEST_CASE_TEMPLATE("refine_pose: converges on noise-free data from 2 deg / 10 cm and 10 deg / 1 m", S, float, double) {
-  std::mt19937 rng(2001);
+  lcec::Random rng(2001);
   const lcec::Isometry3d T_true = truth_pose();
   // double: to 1e-9 rad / 1e-9 m; float: to its rounding (pixels ~1e3 carry ~6e-5 px)
   const double rotation_tol = tolerance<S>(2e-5, 1e-9), translation_tol = tolerance<S>(5e-4, 1e-9);
@@ -383,7 +377,7 @@ TEST_CASE_TEMPLATE("refine_pose: converges on noise-free data from 2 deg / 10 cm
 }
 
 TEST_CASE("refine_pose: the covariance's 1-sigma matches the spread over 200 noise seeds (1 px)") {
-  std::mt19937 geometry_rng(3001);
+  lcec::Random geometry_rng(3001);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera = make_camera<double>(false);
   const Scene clean = make_scene(geometry_rng, camera, T_true, 60, 0.0);
@@ -391,12 +385,11 @@ TEST_CASE("refine_pose: the covariance's 1-sigma matches the spread over 200 noi
   Mat6<double> empirical = Mat6<double>::Zero(), predicted = Mat6<double>::Zero();
   double mahalanobis = 0;
   for (int seed = 0; seed < kSeeds; ++seed) {
-    std::mt19937 rng(static_cast<unsigned>(3100 + seed));
-    std::normal_distribution<double> noise(0.0, 1.0);
+    lcec::Random rng(static_cast<std::uint64_t>(3100 + seed));
     std::vector<Eigen::Vector2d> pixels = clean.pixels;
     for (auto& p : pixels) {
-      p.x() += noise(rng);
-      p.y() += noise(rng);
+      p.x() += rng.normal();
+      p.y() += rng.normal();
     }
     const lcec::ReprojectionTerm term(camera, clean.points_lidar, pixels);
     const lcec::LmResult<double> result = refine<double>(perturbed(T_true, rng, 2 * kDeg, 0.1), term);
@@ -431,7 +424,7 @@ TEST_CASE("refine_pose: with 20 % gross outliers, Cauchy and the depth-weighted 
   const lcec::PinholeCamerad camera = make_camera<double>(false);
   double worst_robust_deg = 0, worst_robust_m = 0, best_squared_deg = 1e9, best_squared_m = 1e9;
   for (int seed = 0; seed < 10; ++seed) {
-    std::mt19937 rng(static_cast<unsigned>(4001 + seed));
+    lcec::Random rng(static_cast<std::uint64_t>(4001 + seed));
     const Scene scene = make_scene(rng, camera, T_true, 300, 1.0, 0.2);
     const auto [d_min, d_max] = std::minmax_element(scene.depths.begin(), scene.depths.end());
     const std::vector<double> factors = lcec::depth_weight_factors(scene.depths, *d_min, *d_max);
@@ -476,7 +469,7 @@ TEST_CASE_TEMPLATE("refine_pose: degenerate and invalid inputs give a status and
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera_d = make_camera<double>(false);
   const lcec::PinholeCamera<S> camera = camera_d.cast<S>();
-  std::mt19937 rng(5001);
+  lcec::Random rng(5001);
   const lcec::Isometry3d T_initial = perturbed(T_true, rng, 2 * kDeg, 0.1);
   const lcec::Isometry3d T_lidar_camera = T_true.inverse();
 
@@ -578,7 +571,7 @@ TEST_CASE("ReprojectionTerm and LmOptions: bad arguments are named") {
 }
 
 TEST_CASE("refine_pose: max_iterations stops early with a usable, cost-lowering result") {
-  std::mt19937 rng(6001);
+  lcec::Random rng(6001);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera = make_camera<double>(false);
   const Scene scene = make_scene(rng, camera, T_true, 100, 0.5);
@@ -593,7 +586,7 @@ TEST_CASE("refine_pose: max_iterations stops early with a usable, cost-lowering 
 }
 
 TEST_CASE("refine_pose: the joint solve over several terms equals the solve over one term holding all points") {
-  std::mt19937 rng(7001);
+  lcec::Random rng(7001);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera = make_camera<double>(true);
   std::vector<Scene> scenes;

@@ -8,19 +8,20 @@
 #include <doctest/doctest.h>
 #include <exception>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 #include <type_traits>
 
+#include "lcec/core/random.hpp"
+
 namespace lcec::test {
 
 /// A rotation uniform on SO(3): a normalised Gaussian quaternion.
-inline Eigen::Matrix3d random_rotation(std::mt19937& rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
+inline Eigen::Matrix3d random_rotation(lcec::Random& rng) {
   Eigen::Quaterniond q;
   do {
-    q = Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng));
+    // Braces: a braced list is evaluated in order, a call's arguments are not.
+    q = Eigen::Quaterniond{rng.normal(), rng.normal(), rng.normal(), rng.normal()};
   } while (q.norm() < 1e-3);
   return q.normalized().toRotationMatrix();
 }

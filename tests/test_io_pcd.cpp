@@ -11,10 +11,10 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "lcec/core/random.hpp"
 #include "lcec/io/detail/lzf.hpp"
 #include "lcec/io/opencalib.hpp"
 #include "lcec/io/pcd.hpp"
@@ -75,15 +75,14 @@ std::string lzf_literals(const std::string& data) {
 std::vector<std::uint8_t> to_vector(const std::string& s) { return std::vector<std::uint8_t>(s.begin(), s.end()); }
 
 std::vector<PointXYZI> random_cloud(std::size_t n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> coordinate(-80.f, 80.f);
-  std::uniform_int_distribution<int> intensity(0, 255);
+  lcec::Random rng(seed);
+  const auto coordinate = [&rng] { return static_cast<float>(rng.uniform(-80.0, 80.0)); };
   std::vector<PointXYZI> cloud(n);
   for (PointXYZI& p : cloud) {
-    p.x = coordinate(rng);
-    p.y = coordinate(rng);
-    p.z = coordinate(rng) / 20.f;
-    p.intensity = static_cast<float>(intensity(rng));
+    p.x = coordinate();
+    p.y = coordinate();
+    p.z = coordinate() / 20.f;
+    p.intensity = static_cast<float>(rng.below(256));
   }
   // Hard values: extremes, denormals, signed zero, a NaN (organised clouds use it).
   if (n >= 6) {
@@ -139,8 +138,8 @@ TEST_CASE("lzf: hand-made streams decode as the format says (literals, overlappi
 
   // The largest distance, 8192: 13 bits of (distance - 1) spread over control and next byte.
   std::string data;
-  std::mt19937 rng(7);
-  for (int i = 0; i < 8192; ++i) data += static_cast<char>('a' + rng() % 26);
+  lcec::Random rng(7);
+  for (int i = 0; i < 8192; ++i) data += static_cast<char>('a' + rng.below(26));
   std::string stream = lzf_literals(data);
   stream += static_cast<char>((1 << 5) | 0x1F);  // length 1 + 2 = 3, high bits of 8191
   stream += static_cast<char>(0xFF);             // low bits of 8191
@@ -150,11 +149,11 @@ TEST_CASE("lzf: hand-made streams decode as the format says (literals, overlappi
 }
 
 TEST_CASE("lzf: compress then decompress restores every input exactly") {
-  std::mt19937 rng(42);
+  lcec::Random rng(42);
   std::vector<std::vector<std::uint8_t>> inputs;
   for (std::size_t n : {0u, 1u, 2u, 3u, 4u, 31u, 32u, 33u, 64u, 65u, 1000u}) {
     std::vector<std::uint8_t> random(n);
-    for (auto& b : random) b = static_cast<std::uint8_t>(rng());
+    for (auto& b : random) b = static_cast<std::uint8_t>(rng.next());
     inputs.push_back(random);
   }
   inputs.emplace_back(100000, 0);                    // one long run: many maximal back-references
@@ -162,7 +161,7 @@ TEST_CASE("lzf: compress then decompress restores every input exactly") {
   for (std::size_t i = 0; i < pattern.size(); ++i) pattern[i] = static_cast<std::uint8_t>("lidar!!"[i % 7]);
   inputs.push_back(pattern);
   std::vector<std::uint8_t> mixed(200000);           // runs and noise, repeats farther than 8192 bytes
-  for (std::size_t i = 0; i < mixed.size(); ++i) mixed[i] = (i / 1000) % 3 == 0 ? static_cast<std::uint8_t>(rng()) : static_cast<std::uint8_t>(i % 251);
+  for (std::size_t i = 0; i < mixed.size(); ++i) mixed[i] = (i / 1000) % 3 == 0 ? static_cast<std::uint8_t>(rng.next()) : static_cast<std::uint8_t>(i % 251);
   inputs.push_back(mixed);
 
   for (const std::vector<std::uint8_t>& input : inputs) {
@@ -220,12 +219,12 @@ TEST_CASE("lzf: corrupt blocks are reported, never read or written out of bounds
   CHECK(prefixes_rejected == static_cast<int>(compressed.size()));
 
   // Garbage: random bytes into exact-size buffers (the sanitizer build catches any overrun).
-  std::mt19937 rng(1234);
+  lcec::Random rng(1234);
   int ok = 0, failed = 0;
   for (int trial = 0; trial < 3000; ++trial) {
-    std::vector<std::uint8_t> garbage(1 + rng() % 300);
-    for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
-    std::vector<std::uint8_t> out(rng() % 600);
+    std::vector<std::uint8_t> garbage(1 + rng.below(300));
+    for (auto& b : garbage) b = static_cast<std::uint8_t>(rng.next());
+    std::vector<std::uint8_t> out(rng.below(600));
     const lcec::detail::LzfResult result = lcec::detail::lzf_decompress_into(garbage.data(), garbage.size(), out.data(), out.size());
     CHECK(result.output_size <= out.size());
     CHECK(result.input_offset <= garbage.size());
@@ -623,17 +622,17 @@ TEST_CASE("pcd: mutated files either read or throw lcec::Error, never crash") {
     lcec::write_pcd(path, cloud, encoding);
     templates.push_back(read_bytes(path));
   }
-  std::mt19937 rng(99);
+  lcec::Random rng(99);
   int read = 0, rejected = 0;
   for (int trial = 0; trial < 600; ++trial) {
     std::string bytes = templates[static_cast<std::size_t>(trial % 3)];
-    const int edits = 1 + static_cast<int>(rng() % 8);
+    const int edits = 1 + static_cast<int>(rng.below(8));
     for (int e = 0; e < edits; ++e) {
-      const std::size_t at = rng() % bytes.size();
-      switch (rng() % 3) {
-        case 0: bytes[at] = static_cast<char>(rng()); break;
+      const std::size_t at = rng.below(static_cast<std::uint32_t>(bytes.size()));
+      switch (rng.below(3)) {
+        case 0: bytes[at] = static_cast<char>(rng.next()); break;
         case 1: bytes.resize(at); break;  // truncate
-        default: bytes.insert(at, 1, static_cast<char>(rng())); break;
+        default: bytes.insert(at, 1, static_cast<char>(rng.next())); break;
       }
       if (bytes.empty()) bytes = "x";
     }

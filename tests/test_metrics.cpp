@@ -5,7 +5,6 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
-#include <random>
 #include <sstream>
 #include <string>
 #include <utility>

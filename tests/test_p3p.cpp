@@ -8,9 +8,9 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <random>
 #include <vector>
 
+#include "lcec/core/random.hpp"
 #include "test_helpers.hpp"
 
 using lcec::test::tolerance;
@@ -28,12 +28,11 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 using lcec::test::random_rotation;
 
 /// A random unit vector within `half_angle` of the camera axis +z.
-Vec3d random_ray_in_cone(std::mt19937& rng, double half_angle) {
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+Vec3d random_ray_in_cone(lcec::Random& rng, double half_angle) {
   // uniform on the spherical cap: cos(theta) uniform in [cos(half_angle), 1]
-  const double cos_theta = 1.0 - uniform(rng) * (1.0 - std::cos(half_angle));
+  const double cos_theta = 1.0 - rng.uniform() * (1.0 - std::cos(half_angle));
   const double sin_theta = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
-  const double phi = 2.0 * kPi * uniform(rng);
+  const double phi = 2.0 * kPi * rng.uniform();
   return Vec3d(sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta);
 }
 
@@ -48,12 +47,12 @@ struct P3pConfig {
 /// The well-posed generator: a camera anywhere (uniform rotation, centre in a +-10 m cube);
 /// three points in front of it, rays in a 60 deg half-angle cone, depths uniform in
 /// [2, 60] m, every pair of rays at least 2 deg apart (redrawn otherwise).
-P3pConfig random_config(std::mt19937& rng) {
-  std::uniform_real_distribution<double> centre(-10.0, 10.0), depth(2.0, 60.0);
+P3pConfig random_config(lcec::Random& rng) {
   P3pConfig config;
   config.T_camera_world = lcec::Isometry3d::Identity();
   config.T_camera_world.linear() = random_rotation(rng);
-  const Vec3d camera_centre(centre(rng), centre(rng), centre(rng));
+  // Braces: a braced list is evaluated in order, a call's arguments are not.
+  const Vec3d camera_centre{rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)};
   config.T_camera_world.translation() = -(config.T_camera_world.linear() * camera_centre);
   const double min_separation = 2.0 * kDeg;
   for (;;) {
@@ -68,7 +67,7 @@ P3pConfig random_config(std::mt19937& rng) {
   }
   const lcec::Isometry3d T_world_camera = config.T_camera_world.inverse();
   for (int i = 0; i < 3; ++i) {
-    config.depths(i) = depth(rng);
+    config.depths(i) = rng.uniform(2.0, 60.0);
     config.points_world[i] = T_world_camera * (config.depths(i) * config.bearings[i]);
   }
   return config;
@@ -258,7 +257,7 @@ TEST_CASE("real_roots_cubic: three, one, repeated and lower-degree roots") {
 }
 
 TEST_CASE_TEMPLATE("solve_p3p: the truth is among the solutions on 10,000 random well-posed configurations", S, float, double) {
-  std::mt19937 rng(20180908u);  // the same configurations for both scalars
+  lcec::Random rng(20180908);  // the same configurations for both scalars
   // The near-degenerate set: conditioning() < 1e-5 (the camera within ~1e-5 of the danger
   // cylinder, or a sliver triangle). Outside it:
   //  - double: the truth within 1e-6 rad and 1e-6 relative translation;
@@ -322,21 +321,21 @@ TEST_CASE("solve_p3p: a camera on or next to the danger cylinder still gets its 
   // only to ~sqrt(eps) relative, so only gross misses (error > 1e-2) are counted. A near-
   // tangent line/conic intersection whose discriminant rounds negative is what loses such
   // roots; with the mirrored-root fallback ~0.1 % remain (without it, ~20 % on the cylinder).
-  std::mt19937 rng(3u);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  lcec::Random rng(3);
   std::array<lcec::Isometry3d, 4> solutions;
   for (const double offset : {0.0, 1e-6, 1e-3}) {
     const int total = 2000;
     int gross = 0;
     for (int trial = 0; trial < total;) {
-      const double r = 5.0 + 10.0 * uniform(rng);
+      const double r = 5.0 + 10.0 * rng.uniform();
       P3pConfig config;
       for (auto& x : config.points_world) {
-        const double angle = 2.0 * kPi * uniform(rng);
+        const double angle = 2.0 * kPi * rng.uniform();
         x = Vec3d(r * std::cos(angle), r * std::sin(angle), 0.0);
       }
-      const double phi = 2.0 * kPi * uniform(rng);
-      const double height = (uniform(rng) < 0.5 ? -1.0 : 1.0) * (3.0 + 30.0 * uniform(rng));
+      const double phi = 2.0 * kPi * rng.uniform();
+      const double side = rng.uniform() < 0.5 ? -1.0 : 1.0;  // apart: the operands of * are unsequenced
+      const double height = side * (3.0 + 30.0 * rng.uniform());
       const Vec3d centre(r * (1.0 + offset) * std::cos(phi), r * (1.0 + offset) * std::sin(phi), height);
       const Vec3d target = (config.points_world[0] + config.points_world[1] + config.points_world[2]) / 3.0;
       const Vec3d z = (target - centre).normalized();
@@ -371,7 +370,7 @@ TEST_CASE("solve_p3p: a camera on or next to the danger cylinder still gets its 
 }
 
 TEST_CASE_TEMPLATE("solve_p3p: every solution it returns sees the three points along their rays", S, float, double) {
-  std::mt19937 rng(7u);
+  lcec::Random rng(7);
   const double angle_tol = tolerance<S>(1e-3, 1e-8);
   std::array<lcec::Isometry3<S>, 4> solutions;
   int checked = 0;
@@ -394,7 +393,7 @@ TEST_CASE_TEMPLATE("solve_p3p: every solution it returns sees the three points a
 }
 
 TEST_CASE("solve_p3p: the same solution set as the Grunert quartic solved by a companion matrix") {
-  std::mt19937 rng(1841u);  // Grunert's year
+  lcec::Random rng(1841);  // Grunert's year
   const int total = 400;
   int compared = 0, ambiguous = 0, mismatches = 0;
   int count_histogram[5] = {0, 0, 0, 0, 0};
@@ -474,30 +473,29 @@ TEST_CASE_TEMPLATE("solve_p3p: degenerate inputs give 0 solutions and write no N
 }
 
 TEST_CASE_TEMPLATE("solve_p3p: near-degenerate and extreme inputs never give a NaN or a non-rotation", S, float, double) {
-  std::mt19937 rng(99u);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  std::uniform_int_distribution<int> kind(0, 4);
+  lcec::Random rng(99);
   std::array<lcec::Isometry3<S>, 4> solutions;
   int returned = 0;
+  const auto unit = [&rng] { return rng.uniform(-1.0, 1.0); };
   for (int trial = 0; trial < 2000; ++trial) {
     P3pConfig config = random_config(rng);
-    const double tiny = std::pow(10.0, -1.0 - 11.0 * (0.5 + 0.5 * unit(rng)));  // 1e-1 .. 1e-12
-    switch (kind(rng)) {
+    const double tiny = std::pow(10.0, -1.0 - 11.0 * (0.5 + 0.5 * unit()));  // 1e-1 .. 1e-12
+    switch (rng.below(5)) {
       case 0:  // world points nearly collinear
         config.points_world[2] = config.points_world[0] + 0.7 * (config.points_world[1] - config.points_world[0]) +
-                                 tiny * Vec3d(unit(rng), unit(rng), unit(rng));
+                                 tiny * Vec3d{unit(), unit(), unit()};
         break;
       case 1:  // two rays nearly coincident
-        config.bearings[1] = (config.bearings[0] + tiny * Vec3d(unit(rng), unit(rng), unit(rng))).normalized();
+        config.bearings[1] = (config.bearings[0] + tiny * Vec3d{unit(), unit(), unit()}).normalized();
         break;
       case 2:  // inconsistent: a random ray
-        config.bearings[2] = Vec3d(unit(rng), unit(rng), unit(rng)).normalized();
+        config.bearings[2] = Vec3d{unit(), unit(), unit()}.normalized();
         break;
       case 3:  // huge and tiny scales
-        for (auto& x : config.points_world) x *= (unit(rng) > 0 ? 1e6 : 1e-6);
+        for (auto& x : config.points_world) x *= (unit() > 0 ? 1e6 : 1e-6);
         break;
       default:  // non-unit bearings
-        for (auto& y : config.bearings) y *= std::pow(10.0, 3.0 * unit(rng));
+        for (auto& y : config.bearings) y *= std::pow(10.0, 3.0 * unit());
         break;
     }
     const int n = lcec::solve_p3p<S>(cast3<S>(config.points_world), cast3<S>(config.bearings), solutions);

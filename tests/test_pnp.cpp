@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "lcec/core/metrics.hpp"
+#include "lcec/core/random.hpp"
 #include "test_helpers.hpp"
 
 using lcec::test::contains;
@@ -30,11 +30,11 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 using lcec::test::random_rotation;
 
 /// A camera anywhere: uniform rotation, centre in a +-10 m cube (plus `offset`).
-lcec::Isometry3d random_camera(std::mt19937& rng, const Vec3d& offset = Vec3d::Zero()) {
-  std::uniform_real_distribution<double> centre(-10.0, 10.0);
+lcec::Isometry3d random_camera(lcec::Random& rng, const Vec3d& offset = Vec3d::Zero()) {
   lcec::Isometry3d T = lcec::Isometry3d::Identity();
   T.linear() = random_rotation(rng);
-  const Vec3d c = offset + Vec3d(centre(rng), centre(rng), centre(rng));
+  // Braces: a braced list is evaluated in order, a call's arguments are not.
+  const Vec3d c = offset + Vec3d{rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)};
   T.translation() = -(T.linear() * c);
   return T;
 }
@@ -57,32 +57,32 @@ enum class Layout { general, plane, board };
 /// [min_depth, max_depth]. Layout::plane: on a random plane in front of the camera (depth
 /// range along the optical axis as given); Layout::board: a world plane z = 0 (a target).
 /// `pixel_noise`: Gaussian noise, standard deviation in pixels of f = 700, per coordinate.
-PnpData make_data(std::mt19937& rng, int n, Layout layout, double min_depth = 2.0, double max_depth = 40.0, double pixel_noise = 0.0,
+PnpData make_data(lcec::Random& rng, int n, Layout layout, double min_depth = 2.0, double max_depth = 40.0, double pixel_noise = 0.0,
                   const Vec3d& world_offset = Vec3d::Zero()) {
-  std::uniform_real_distribution<double> ux(-kHalfWidth, kHalfWidth), uy(-kHalfHeight, kHalfHeight), depth(min_depth, max_depth);
-  std::normal_distribution<double> noise(0.0, pixel_noise / kFocal);
+  const double noise = pixel_noise / kFocal;
   PnpData data;
   data.T_camera_world = random_camera(rng, world_offset);
   // a plane n . p = d in the camera frame, tilted up to ~35 deg from fronto-parallel
-  Vec3d plane_normal(std::uniform_real_distribution<double>(-0.7, 0.7)(rng), std::uniform_real_distribution<double>(-0.7, 0.7)(rng), 1.0);
+  Vec3d plane_normal{rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7), 1.0};
   plane_normal.normalize();
   const double plane_distance = 0.5 * (min_depth + max_depth) * plane_normal.z();
   if (layout == Layout::board) {
     // the world plane z = 0 seen from a camera on the +z side, centre at height 5..15 m
-    const Mat3d R_world_camera = Eigen::AngleAxisd(std::uniform_real_distribution<double>(-0.5, 0.5)(rng), Vec3d::UnitX()).toRotationMatrix() *
-                                 Eigen::AngleAxisd(kPi + std::uniform_real_distribution<double>(-0.5, 0.5)(rng), Vec3d::UnitY()).toRotationMatrix();
-    const Vec3d centre = world_offset + Vec3d(std::uniform_real_distribution<double>(-3, 3)(rng), std::uniform_real_distribution<double>(-3, 3)(rng),
-                                              std::uniform_real_distribution<double>(5, 15)(rng));
+    const double tilt_x = rng.uniform(-0.5, 0.5);  // apart: the operands of * are unsequenced
+    const double tilt_y = rng.uniform(-0.5, 0.5);
+    const Mat3d R_world_camera = Eigen::AngleAxisd(tilt_x, Vec3d::UnitX()).toRotationMatrix() *
+                                 Eigen::AngleAxisd(kPi + tilt_y, Vec3d::UnitY()).toRotationMatrix();
+    const Vec3d centre = world_offset + Vec3d{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(5, 15)};
     data.T_camera_world = lcec::Isometry3d::Identity();
     data.T_camera_world.linear() = R_world_camera.transpose();
     data.T_camera_world.translation() = -(R_world_camera.transpose() * centre);
   }
   const lcec::Isometry3d T_world_camera = data.T_camera_world.inverse();
   while (static_cast<int>(data.points_world.size()) < n) {
-    const Vec3d ray(ux(rng), uy(rng), 1.0);
+    const Vec3d ray{rng.uniform(-kHalfWidth, kHalfWidth), rng.uniform(-kHalfHeight, kHalfHeight), 1.0};
     Vec3d p_camera;
     if (layout == Layout::general) {
-      p_camera = depth(rng) * ray;
+      p_camera = rng.uniform(min_depth, max_depth) * ray;
     } else if (layout == Layout::plane) {
       p_camera = (plane_distance / plane_normal.dot(ray)) * ray;
     } else {
@@ -96,7 +96,7 @@ PnpData make_data(std::mt19937& rng, int n, Layout layout, double min_depth = 2.
     }
     if (!(p_camera.z() > 0.5)) continue;
     data.points_world.push_back(T_world_camera * p_camera);
-    data.normalized.emplace_back(p_camera.x() / p_camera.z() + noise(rng), p_camera.y() / p_camera.z() + noise(rng));
+    data.normalized.push_back(Vec2d{p_camera.x() / p_camera.z() + noise * rng.normal(), p_camera.y() / p_camera.z() + noise * rng.normal()});
   }
   return data;
 }
@@ -148,7 +148,7 @@ lcec::Isometry3d reprojection_optimum_from(lcec::Isometry3d T, const PnpData& da
 }  // namespace
 
 TEST_CASE_TEMPLATE("solve_pnp: exact pose from noise-free points, n = 4 .. 1000", S, float, double) {
-  std::mt19937 rng(2020u);
+  lcec::Random rng(2020);
   const double rotation_tol = tolerance<S>(2e-5, 1e-8);  // rad
   const double centre_tol = tolerance<S>(2e-4, 1e-8);    // m, at 2..40 m depths
   for (const int n : {4, 5, 6, 10, 100, 1000}) {
@@ -170,7 +170,7 @@ TEST_CASE_TEMPLATE("solve_pnp: exact pose from noise-free points, n = 4 .. 1000"
 }
 
 TEST_CASE_TEMPLATE("solve_pnp: planar points (a tilted plane, a z = 0 target) give the correct pose", S, float, double) {
-  std::mt19937 rng(4242u);
+  lcec::Random rng(4242);
   const double rotation_tol = tolerance<S>(5e-5, 1e-8);
   const double centre_tol = tolerance<S>(5e-4, 1e-8);
   for (const Layout layout : {Layout::plane, Layout::board}) {
@@ -193,7 +193,7 @@ TEST_CASE_TEMPLATE("solve_pnp: planar points (a tilted plane, a z = 0 target) gi
 }
 
 TEST_CASE("solve_pnp: world coordinates far from the origin (UTM-like, 1e5 m) keep double precision") {
-  std::mt19937 rng(5u);
+  lcec::Random rng(5);
   const Vec3d offset(4.5e5, 5.3e6, 120.0);
   for (int trial = 0; trial < 20; ++trial) {
     const PnpData data = make_data(rng, 30, trial % 2 == 0 ? Layout::general : Layout::board, 2.0, 40.0, 0.0, offset);
@@ -214,7 +214,7 @@ TEST_CASE_TEMPLATE("solve_pnp: 1 px noise (f = 700), n = 100 at 10-30 m: within 
   // 2.2 cm, max 2.9 cm; the rotation error's max is 0.09 deg. So: every trial within 0.2 deg,
   // at most 10 % of the trials beyond 2 cm and none beyond 4 cm, and every result equal to the
   // optimum that Gauss–Newton reaches from the truth (the solver adds nothing to the noise).
-  std::mt19937 rng(700u);
+  lcec::Random rng(700);
   double worst_rotation_deg = 0, worst_centre = 0, sum_rotation_deg = 0, sum_centre = 0, worst_from_optimum = 0;
   int beyond_2cm = 0;
   const int trials = 30;
@@ -243,7 +243,7 @@ TEST_CASE_TEMPLATE("solve_pnp: 1 px noise (f = 700), n = 100 at 10-30 m: within 
 }
 
 TEST_CASE("solve_pnp: weights: zero ignores a correspondence, 2 equals a duplicate") {
-  std::mt19937 rng(11u);
+  lcec::Random rng(11);
   PnpData data = make_data(rng, 12, Layout::general, 5.0, 25.0, 1.0);
   // a gross outlier at index 3, weight 0: the result is the fit of the other 11
   std::vector<double> weights(data.points_world.size(), 1.0);
@@ -282,7 +282,7 @@ TEST_CASE("solve_pnp: weights: zero ignores a correspondence, 2 equals a duplica
 }
 
 TEST_CASE_TEMPLATE("solve_pnp: the subset overload equals a refit on the copied subset and ignores the rest", S, float, double) {
-  std::mt19937 rng(13u);
+  lcec::Random rng(13);
   PnpData data = make_data(rng, 60, Layout::general, 5.0, 25.0, 0.5);
   // outliers everywhere outside the subset
   std::vector<int> subset;
@@ -321,7 +321,7 @@ TEST_CASE_TEMPLATE("solve_pnp: the subset overload equals a refit on the copied 
 TEST_CASE_TEMPLATE("solve_pnp: bad input gives ok = false and a reason naming the problem, never an exception", S, float, double) {
   using V3 = Vec3<S>;
   using V2 = Vec2<S>;
-  std::mt19937 rng(17u);
+  lcec::Random rng(17);
   const PnpData data = make_data(rng, 8, Layout::general);
   const std::vector<V3> points = cast_points<S>(data.points_world);
   const std::vector<V2> image = cast_points<S>(data.normalized);
@@ -385,18 +385,17 @@ TEST_CASE_TEMPLATE("solve_pnp: bad input gives ok = false and a reason naming th
 }
 
 TEST_CASE("solve_pnp: random garbage never throws and never returns a non-finite ok pose") {
-  std::mt19937 rng(23u);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::uniform_int_distribution<int> count(4, 12);
+  lcec::Random rng(23);
+  const auto u = [&rng] { return rng.uniform(-1.0, 1.0); };
   int ok = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    const int n = count(rng);
+    const int n = 4 + static_cast<int>(rng.below(9));  // 4..12
     std::vector<Vec3d> points;
     std::vector<Vec2d> image;
-    const double scale = std::pow(10.0, 4.0 * u(rng));
+    const double scale = std::pow(10.0, 4.0 * u());
     for (int i = 0; i < n; ++i) {
-      points.push_back(scale * Vec3d(u(rng), u(rng), u(rng)));
-      image.push_back(Vec2d(u(rng), u(rng)) * (trial % 3 == 0 ? 1e-9 : 2.0));
+      points.push_back(scale * Vec3d{u(), u(), u()});
+      image.push_back(Vec2d{u(), u()} * (trial % 3 == 0 ? 1e-9 : 2.0));
     }
     lcec::PnpSolution<double> solution;
     CHECK_NOTHROW(solution = lcec::solve_pnp<double>(points, image));

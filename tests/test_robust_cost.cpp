@@ -2,11 +2,12 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "lcec/core/random.hpp"
 #include "test_helpers.hpp"
 
 using lcec::test::contains;
@@ -175,10 +176,10 @@ TEST_CASE_TEMPLATE("depth_weight_factors: hand-computed depth factors e - K", S,
 
 TEST_CASE("depth_weight_factors: with a metric d_g the kernel is ~1 everywhere (the paper as printed)") {
   // street-like depths 2..60 m, mean ~ 15 m: every factor is within 0.2 % of e - 1
-  std::mt19937 rng(20251);
-  std::exponential_distribution<double> depth(1.0 / 13.0);
+  lcec::Random rng(20251);
   std::vector<double> depths;
-  for (int i = 0; i < 500; ++i) depths.push_back(std::min(60.0, 2.0 + depth(rng)));
+  // exponential with mean 13 m by inversion; 1 - u is in (0, 1], so the log is finite
+  for (int i = 0; i < 500; ++i) depths.push_back(std::min(60.0, 2.0 - 13.0 * std::log(1.0 - rng.uniform())));
   const std::vector<double> paper = lcec::depth_weight_factors(depths, 2.0, 60.0);
   lcec::DepthFactorOptions options;
   options.normalise_dg = true;

@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
+#include "lcec/core/random.hpp"
 #include "test_helpers.hpp"
 
 using lcec::test::tolerance;
@@ -25,24 +25,26 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 template <class S>
 using Mat3 = Eigen::Matrix<S, 3, 3>;
 
-Vec3d random_unit_vector(std::mt19937& rng) {
-  std::normal_distribution<double> normal(0.0, 1.0);
+// Several draws in one expression go in braces or apart: a braced list is evaluated in
+// order, a call's arguments and the operands of * are not, and the data must not depend on
+// the compiler.
+
+Vec3d random_unit_vector(lcec::Random& rng) {
   Vec3d a;
   do {
-    a = Vec3d(normal(rng), normal(rng), normal(rng));
+    a = Vec3d{rng.normal(), rng.normal(), rng.normal()};
   } while (a.norm() < 1e-3);
   return a.normalized();
 }
 
 /// A rotation vector with a random axis and an angle uniform in [min_angle, max_angle].
-Vec3d random_rotation_vector(std::mt19937& rng, double min_angle, double max_angle) {
-  std::uniform_real_distribution<double> angle(min_angle, max_angle);
-  return angle(rng) * random_unit_vector(rng);
+Vec3d random_rotation_vector(lcec::Random& rng, double min_angle, double max_angle) {
+  const double angle = rng.uniform(min_angle, max_angle);
+  return angle * random_unit_vector(rng);
 }
 
-Vec3d random_vector(std::mt19937& rng, double half_range) {
-  std::uniform_real_distribution<double> u(-half_range, half_range);
-  return Vec3d(u(rng), u(rng), u(rng));
+Vec3d random_vector(lcec::Random& rng, double half_range) {
+  return Vec3d{rng.uniform(-half_range, half_range), rng.uniform(-half_range, half_range), rng.uniform(-half_range, half_range)};
 }
 
 lcec::Vector6d twist(const Vec3d& omega, const Vec3d& v) {
@@ -52,15 +54,15 @@ lcec::Vector6d twist(const Vec3d& omega, const Vec3d& v) {
 }
 
 /// A random pose: rotation angle up to 3 rad, translation within +-2 m.
-lcec::Isometry3d random_pose(std::mt19937& rng) {
+lcec::Isometry3d random_pose(lcec::Random& rng) {
   lcec::Isometry3d T = lcec::Isometry3d::Identity();
-  T.linear() = Eigen::AngleAxisd(std::uniform_real_distribution<double>(0.0, 3.0)(rng), random_unit_vector(rng)).toRotationMatrix();
+  T.linear() = Eigen::AngleAxisd{rng.uniform(0.0, 3.0), random_unit_vector(rng)}.toRotationMatrix();
   T.translation() = random_vector(rng, 2.0);
   return T;
 }
 
 /// The poses every Jacobian is checked at: identity, near identity, random.
-std::vector<lcec::Isometry3d> test_poses(std::mt19937& rng) {
+std::vector<lcec::Isometry3d> test_poses(lcec::Random& rng) {
   std::vector<lcec::Isometry3d> poses{lcec::Isometry3d::Identity()};
   for (int i = 0; i < 3; ++i) {
     lcec::Isometry3d T = lcec::Isometry3d::Identity();
@@ -130,16 +132,15 @@ lcec::PinholeCamera<S> distorted_camera() {
 
 /// A camera-frame point in front of the camera, inside a +-0.6 normalised field of view
 /// (within the distortion's monotonic radius), 2..30 m deep.
-Vec3d random_point_in_front(std::mt19937& rng) {
-  std::uniform_real_distribution<double> depth(2.0, 30.0), lateral(-0.6, 0.6);
-  const double z = depth(rng);
-  return Vec3d(lateral(rng) * z, lateral(rng) * z, z);
+Vec3d random_point_in_front(lcec::Random& rng) {
+  const double z = rng.uniform(2.0, 30.0);
+  return Vec3d{rng.uniform(-0.6, 0.6) * z, rng.uniform(-0.6, 0.6) * z, z};
 }
 
 }  // namespace
 
 TEST_CASE_TEMPLATE("hat is the cross product and vee inverts it", S, float, double) {
-  std::mt19937 rng(101);
+  lcec::Random rng(101);
   for (int i = 0; i < 50; ++i) {
     const Vec3<S> w = random_vector(rng, 3.0).cast<S>();
     const Vec3<S> p = random_vector(rng, 10.0).cast<S>();
@@ -166,7 +167,7 @@ TEST_CASE_TEMPLATE("so3_exp and so3_log at the identity", S, float, double) {
 
 TEST_CASE_TEMPLATE("so3_exp agrees with Eigen's AngleAxis from 1e-8 to 3 rad, so3_log inverts it", S, float, double) {
   // The sweep crosses the Taylor/closed-form switch of both scalars (1.9e-2 and 1.2e-4 rad).
-  std::mt19937 rng(202);
+  lcec::Random rng(202);
   for (double decade = 1e-8; decade < 5; decade *= 10) {
     for (double mantissa : {1.0, 1.9, 3.0}) {
       const double angle = decade * mantissa;
@@ -188,7 +189,7 @@ TEST_CASE_TEMPLATE("so3_exp agrees with Eigen's AngleAxis from 1e-8 to 3 rad, so
 }
 
 TEST_CASE_TEMPLATE("so3 exp/log round trip at random rotations", S, float, double) {
-  std::mt19937 rng(303);
+  lcec::Random rng(303);
   for (int i = 0; i < 200; ++i) {
     const Vec3<S> omega = random_rotation_vector(rng, 0.0, kPi - 1e-3).cast<S>();
     const Mat3<S> R = lcec::so3_exp(omega);
@@ -199,7 +200,7 @@ TEST_CASE_TEMPLATE("so3 exp/log round trip at random rotations", S, float, doubl
 }
 
 TEST_CASE_TEMPLATE("so3 exp/log round trip near identity (|omega| ~ 1e-7)", S, float, double) {
-  std::mt19937 rng(404);
+  lcec::Random rng(404);
   for (int i = 0; i < 50; ++i) {
     const Vec3<S> omega = random_rotation_vector(rng, 0.5e-7, 2e-7).cast<S>();
     const Mat3<S> R = lcec::so3_exp(omega);
@@ -213,7 +214,7 @@ TEST_CASE_TEMPLATE("so3 exp/log round trip near identity (|omega| ~ 1e-7)", S, f
 }
 
 TEST_CASE_TEMPLATE("so3_log near pi takes the axis from the symmetric part", S, float, double) {
-  std::mt19937 rng(505);
+  lcec::Random rng(505);
   SUBCASE("angle pi - 1e-6") {
     for (int i = 0; i < 100; ++i) {
       const Vec3<S> omega = (S(kPi - 1e-6) * random_unit_vector(rng).cast<S>());
@@ -259,7 +260,7 @@ TEST_CASE_TEMPLATE("so3_log of KITTI-like +-90 deg frame changes", S, float, dou
 }
 
 TEST_CASE_TEMPLATE("so3 left Jacobian against central differences, and its inverse", S, float, double) {
-  std::mt19937 rng(606);
+  lcec::Random rng(606);
   // both sides of the Taylor/closed-form switch of each scalar, then random angles
   std::vector<Vec3d> omegas{Vec3d::Zero(), (kPi - 1e-3) * random_unit_vector(rng)};
   for (double angle : {1e-8, 1e-6, 1e-4, 2e-4, 1e-3, 1.5e-2, 2.5e-2, 0.1, 1.0}) omegas.push_back(angle * random_unit_vector(rng));
@@ -284,11 +285,18 @@ TEST_CASE_TEMPLATE("so3 left Jacobian against central differences, and its inver
 }
 
 TEST_CASE_TEMPLATE("se3_exp agrees with the 4x4 matrix exponential", S, float, double) {
-  std::mt19937 rng(707);
-  std::vector<lcec::Vector6d> twists{lcec::Vector6d::Zero(), twist(1e-7 * random_unit_vector(rng), 1e-7 * random_unit_vector(rng)),
-                                     twist(1e-3 * random_unit_vector(rng), random_vector(rng, 1.0)),
-                                     twist((kPi - 1e-6) * random_unit_vector(rng), random_vector(rng, 2.0))};
-  for (int i = 0; i < 30; ++i) twists.push_back(twist(random_rotation_vector(rng, 0.0, 3.0), random_vector(rng, 2.0)));
+  lcec::Random rng(707);
+  std::vector<lcec::Vector6d> twists{lcec::Vector6d::Zero()};
+  const Vec3d tiny = 1e-7 * random_unit_vector(rng);
+  twists.push_back(twist(tiny, 1e-7 * random_unit_vector(rng)));
+  const Vec3d small = 1e-3 * random_unit_vector(rng);
+  twists.push_back(twist(small, random_vector(rng, 1.0)));
+  const Vec3d near_pi = (kPi - 1e-6) * random_unit_vector(rng);
+  twists.push_back(twist(near_pi, random_vector(rng, 2.0)));
+  for (int i = 0; i < 30; ++i) {
+    const Vec3d omega = random_rotation_vector(rng, 0.0, 3.0);
+    twists.push_back(twist(omega, random_vector(rng, 2.0)));
+  }
   for (const lcec::Vector6d& xi_d : twists) {
     const lcec::Vector6<S> xi = xi_d.cast<S>();
     CAPTURE(xi_d.transpose());
@@ -301,21 +309,23 @@ TEST_CASE_TEMPLATE("se3_exp agrees with the 4x4 matrix exponential", S, float, d
 }
 
 TEST_CASE_TEMPLATE("se3 exp/log round trips", S, float, double) {
-  std::mt19937 rng(808);
+  lcec::Random rng(808);
   SUBCASE("identity") {
     CHECK(lcec::se3_exp(lcec::Vector6<S>(lcec::Vector6<S>::Zero())).matrix() == lcec::Isometry3<S>::Identity().matrix());
     CHECK(lcec::se3_log(lcec::Isometry3<S>::Identity()) == lcec::Vector6<S>::Zero());
   }
   SUBCASE("near identity, |xi| ~ 1e-7") {
     for (int i = 0; i < 50; ++i) {
-      const lcec::Vector6<S> xi = twist(random_rotation_vector(rng, 0.5e-7, 2e-7), 1e-7 * random_unit_vector(rng)).cast<S>();
+      const Vec3d omega = random_rotation_vector(rng, 0.5e-7, 2e-7);
+      const lcec::Vector6<S> xi = twist(omega, 1e-7 * random_unit_vector(rng)).cast<S>();
       const lcec::Vector6<S> back = lcec::se3_log(lcec::se3_exp(xi));
       CHECK((back - xi).norm() / xi.norm() <= tolerance<S>(1e-6, 1e-12));
     }
   }
   SUBCASE("random") {
     for (int i = 0; i < 200; ++i) {
-      const lcec::Vector6<S> xi = twist(random_rotation_vector(rng, 0.0, kPi - 1e-3), random_vector(rng, 3.0)).cast<S>();
+      const Vec3d omega = random_rotation_vector(rng, 0.0, kPi - 1e-3);
+      const lcec::Vector6<S> xi = twist(omega, random_vector(rng, 3.0)).cast<S>();
       const lcec::Isometry3<S> T = lcec::se3_exp(xi);
       LCEC_CHECK_NEAR(lcec::se3_log(T), xi, tolerance<S>(1e-5, 1e-12));
       LCEC_CHECK_NEAR(lcec::se3_exp(lcec::se3_log(T)).matrix(), T.matrix(), tolerance<S>(5e-6, 1e-13));
@@ -323,7 +333,8 @@ TEST_CASE_TEMPLATE("se3 exp/log round trips", S, float, double) {
   }
   SUBCASE("rotation angle pi - 1e-6") {
     for (int i = 0; i < 50; ++i) {
-      const lcec::Vector6<S> xi = twist((kPi - 1e-6) * random_unit_vector(rng), random_vector(rng, 3.0)).cast<S>();
+      const Vec3d omega = (kPi - 1e-6) * random_unit_vector(rng);
+      const lcec::Vector6<S> xi = twist(omega, random_vector(rng, 3.0)).cast<S>();
       const lcec::Isometry3<S> T = lcec::se3_exp(xi);
       LCEC_CHECK_NEAR(lcec::se3_log(T), xi, tolerance<S>(1e-5, 1e-11));
       LCEC_CHECK_NEAR(lcec::se3_exp(lcec::se3_log(T)).matrix(), T.matrix(), tolerance<S>(5e-6, 1e-13));
@@ -331,7 +342,8 @@ TEST_CASE_TEMPLATE("se3 exp/log round trips", S, float, double) {
   }
   SUBCASE("rotation angle exactly pi: the transform comes back") {
     for (int i = 0; i < 50; ++i) {
-      const lcec::Vector6<S> xi = twist(kPi * random_unit_vector(rng), random_vector(rng, 3.0)).cast<S>();
+      const Vec3d omega = kPi * random_unit_vector(rng);
+      const lcec::Vector6<S> xi = twist(omega, random_vector(rng, 3.0)).cast<S>();
       const lcec::Isometry3<S> T = lcec::se3_exp(xi);
       const lcec::Vector6<S> back = lcec::se3_log(T);
       CHECK(back.template head<3>().norm() <= S(kPi) * (S(1) + tolerance<S>(5e-7, 1e-14)));
@@ -341,10 +353,11 @@ TEST_CASE_TEMPLATE("se3 exp/log round trips", S, float, double) {
 }
 
 TEST_CASE_TEMPLATE("perturb_left multiplies on the left and -delta undoes it", S, float, double) {
-  std::mt19937 rng(909);
+  lcec::Random rng(909);
   for (int i = 0; i < 20; ++i) {
     const lcec::Isometry3<S> T = random_pose(rng).cast<S>();
-    const lcec::Vector6<S> delta = twist(random_rotation_vector(rng, 0.0, 0.5), random_vector(rng, 0.5)).cast<S>();
+    const Vec3d omega = random_rotation_vector(rng, 0.0, 0.5);
+    const lcec::Vector6<S> delta = twist(omega, random_vector(rng, 0.5)).cast<S>();
     const Vec3<S> p = random_vector(rng, 10.0).cast<S>();
     LCEC_CHECK_NEAR(Vec3<S>(lcec::perturb_left(T, delta) * p), Vec3<S>(lcec::se3_exp(delta) * (T * p)), tolerance<S>(1e-5, 1e-13));
     LCEC_CHECK_NEAR(lcec::perturb_left(lcec::perturb_left(T, delta), lcec::Vector6<S>(-delta)).matrix(), T.matrix(), tolerance<S>(5e-6, 1e-13));
@@ -352,7 +365,7 @@ TEST_CASE_TEMPLATE("perturb_left multiplies on the left and -delta undoes it", S
 }
 
 TEST_CASE_TEMPLATE("point_jacobian against central differences through perturb_left", S, float, double) {
-  std::mt19937 rng(1010);
+  lcec::Random rng(1010);
   for (const lcec::Isometry3d& pose : test_poses(rng)) {
     const lcec::Isometry3<S> T_b_a = pose.cast<S>();
     const lcec::Isometry3d T_ref = T_b_a.template cast<double>();
@@ -368,7 +381,7 @@ TEST_CASE_TEMPLATE("point_jacobian against central differences through perturb_l
 }
 
 TEST_CASE_TEMPLATE("pinhole_projection_jacobian against central differences through perturb_left", S, float, double) {
-  std::mt19937 rng(1111);
+  lcec::Random rng(1111);
   const double fx = 721.5377, fy = 719.25;
   const double cx = 609.5, cy = 172.8;
   const auto project = [&](const Vec3d& p) -> Eigen::Vector2d { return {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy}; };
@@ -389,7 +402,7 @@ TEST_CASE_TEMPLATE("pinhole_projection_jacobian against central differences thro
 }
 
 TEST_CASE_TEMPLATE("project_with_jacobian with lens distortion against central differences", S, float, double) {
-  std::mt19937 rng(1212);
+  lcec::Random rng(1212);
   const lcec::PinholeCamera<S> camera = distorted_camera<S>();
   const lcec::PinholeCamera<double> camera_ref = distorted_camera<double>();
   for (const lcec::Isometry3d& pose : test_poses(rng)) {
@@ -418,7 +431,7 @@ TEST_CASE_TEMPLATE("project_with_jacobian with lens distortion against central d
 }
 
 TEST_CASE_TEMPLATE("project_with_jacobian without distortion equals pinhole_projection_jacobian", S, float, double) {
-  std::mt19937 rng(1313);
+  lcec::Random rng(1313);
   const lcec::PinholeCamera<S> camera(S(721.5377), S(719.25), S(609.5), S(172.8), 1242, 375);
   for (int i = 0; i < 20; ++i) {
     const Vec3<S> p_camera = random_point_in_front(rng).cast<S>();
@@ -464,11 +477,10 @@ TEST_CASE_TEMPLATE("isometry_from_rt rejects non-rotations and NaN, and cleans r
     CHECK(invalid_argument_message([&] { lcec::isometry_from_rt<S>(Mat3<S>::Identity(), t_nan, what); }).find(what) != std::string::npos);
   }
   SUBCASE("a slightly non-orthogonal R is projected onto SO(3)") {
-    std::mt19937 rng(1414);
+    lcec::Random rng(1414);
     const Mat3d R_true = lcec::so3_exp(random_rotation_vector(rng, 0.5, 3.0));
     Mat3d noise;
-    std::uniform_real_distribution<double> u(-1e-4, 1e-4);
-    for (int k = 0; k < 9; ++k) noise(k) = u(rng);
+    for (int k = 0; k < 9; ++k) noise(k) = rng.uniform(-1e-4, 1e-4);
     const Mat3<S> R_noisy = (R_true + noise).cast<S>();
     REQUIRE((R_noisy.transpose() * R_noisy - Mat3<S>::Identity()).cwiseAbs().maxCoeff() > S(1e-5));
     const lcec::Isometry3<S> T = lcec::isometry_from_rt<S>(R_noisy, t, what);
@@ -517,11 +529,10 @@ TEST_CASE_TEMPLATE("all_finite agrees with Eigen's allFinite, entry by entry", S
 }
 
 TEST_CASE_TEMPLATE("orthogonality_error, determinant3 and is_rotation against Eigen's expressions", S, float, double) {
-  std::mt19937 rng(2718);
-  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  lcec::Random rng(2718);
   for (int trial = 0; trial < 200; ++trial) {
     Mat3<S> A;
-    for (int k = 0; k < 9; ++k) A(k) = S(u(rng));
+    for (int k = 0; k < 9; ++k) A(k) = S(rng.uniform(-2.0, 2.0));
     const S brute = (A.transpose() * A - Mat3<S>::Identity()).cwiseAbs().maxCoeff();
     CHECK(std::abs(lcec::orthogonality_error(A) - brute) <= tolerance<S>(1e-5, 1e-13) * (S(1) + brute));
     CHECK(std::abs(lcec::determinant3(A) - A.determinant()) <= tolerance<S>(1e-5, 1e-13) * (S(1) + std::abs(A.determinant())));

@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
-#include <random>
+
+#include "lcec/core/random.hpp"
 
 namespace {
 
@@ -18,10 +20,9 @@ using Mat = Eigen::Matrix<S, N, N>;
 /// A random orthogonal matrix: Gram-Schmidt (twice, for orthogonality to rounding) on
 /// Gaussian columns.
 template <int N>
-Mat<double, N> random_orthogonal(std::mt19937& rng) {
-  std::normal_distribution<double> normal;
+Mat<double, N> random_orthogonal(lcec::Random& rng) {
   Mat<double, N> Q;
-  for (int i = 0; i < N * N; ++i) Q.data()[i] = normal(rng);
+  for (int i = 0; i < N * N; ++i) Q.data()[i] = rng.normal();
   for (int pass = 0; pass < 2; ++pass) {
     for (int j = 0; j < N; ++j) {
       for (int k = 0; k < j; ++k) Q.col(j) -= Q.col(k).dot(Q.col(j)) * Q.col(k);
@@ -33,7 +34,7 @@ Mat<double, N> random_orthogonal(std::mt19937& rng) {
 
 /// Q diag(values) Q^T: a symmetric matrix with known eigenvalues.
 template <class S, int N>
-Mat<S, N> with_spectrum(const Eigen::Matrix<double, N, 1>& values, std::mt19937& rng) {
+Mat<S, N> with_spectrum(const Eigen::Matrix<double, N, 1>& values, lcec::Random& rng) {
   const Mat<double, N> Q = random_orthogonal<N>(rng);
   const Mat<double, N> A = Q * values.asDiagonal() * Q.transpose();
   return (0.5 * (A + A.transpose())).template cast<S>();
@@ -59,12 +60,11 @@ void check_decomposition(const Mat<S, N>& A, Eigen::Matrix<double, N, 1> spectru
 }
 
 template <class S, int N>
-void random_cases(unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
+void random_cases(std::uint64_t seed) {
+  lcec::Random rng(seed);
   for (int trial = 0; trial < 200; ++trial) {
     Eigen::Matrix<double, N, 1> values;
-    for (int k = 0; k < N; ++k) values(k) = normal(rng) * std::pow(10.0, trial % 4);
+    for (int k = 0; k < N; ++k) values(k) = rng.normal() * std::pow(10.0, trial % 4);
     check_decomposition<S, N>(with_spectrum<S, N>(values, rng), values);
   }
 }
@@ -78,7 +78,7 @@ TEST_CASE_TEMPLATE("symmetric_eigen agrees with Eigen's solver on random symmetr
 }
 
 TEST_CASE_TEMPLATE("symmetric_eigen: repeated, zero and widely spread eigenvalues", S, float, double) {
-  std::mt19937 rng(4);
+  lcec::Random rng(4);
   // PnP's cost matrix has a (near) null space; the LM normal matrix can be rank-deficient.
   const Eigen::Matrix<double, 9, 1> repeated = (Eigen::Matrix<double, 9, 1>() << 0, 0, 1, 1, 1, 2, 5, 5, 9).finished();
   check_decomposition<S, 9>(with_spectrum<S, 9>(repeated, rng), repeated);
@@ -97,7 +97,7 @@ TEST_CASE_TEMPLATE("symmetric_eigen: repeated, zero and widely spread eigenvalue
 }
 
 TEST_CASE("symmetric_eigen: entries near the ends of double's range") {
-  std::mt19937 rng(5);
+  lcec::Random rng(5);
   const Eigen::Matrix<double, 6, 1> spectrum = (Eigen::Matrix<double, 6, 1>() << -3, 0, 1, 2, 4, 8).finished();
   for (const double size : {1e-150, 1e150}) {
     check_decomposition<double, 6>(size * with_spectrum<double, 6>(spectrum, rng), size * spectrum);
@@ -105,7 +105,7 @@ TEST_CASE("symmetric_eigen: entries near the ends of double's range") {
 }
 
 TEST_CASE("symmetric_eigen reads the lower triangle only and refuses non-finite input") {
-  std::mt19937 rng(6);
+  lcec::Random rng(6);
   const Mat<double, 3> A = with_spectrum<double, 3>(Eigen::Vector3d(1, 2, 3), rng);
   Mat<double, 3> lower_only = A;
   lower_only(0, 1) = lower_only(0, 2) = lower_only(1, 2) = 1e9;  // garbage above the diagonal
