@@ -110,10 +110,13 @@ lcec_add_test(test_mask lcec::lcec)
 
 # lcec-calibrate's exit codes and messages on bad input, the monitor's two verdicts and a focal length 5 % off.
 if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
+  # lcec_add_cli_test(name code regex [REQUIRE_PATH real-data-file] args...)
   function(lcec_add_cli_test name code regex)
-    string(REPLACE ";" "|" arguments "${ARGN}")
+    cmake_parse_arguments(PARSE_ARGV 3 cli "" "REQUIRE_PATH" "")
+    string(REPLACE ";" "|" arguments "${cli_UNPARSED_ARGUMENTS}")
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:lcec_calibrate>|${arguments}" -DEXPECT_CODE=${code}
-                                  "-DEXPECT_REGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_command.cmake)
+                                  "-DEXPECT_REGEX=${regex}" "-DREQUIRE_PATH=${cli_REQUIRE_PATH}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_command.cmake)
+    set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "lcec-test-skipped:")
   endfunction()
   lcec_add_cli_test(cli_unknown_flag 2 "unknown flag '--bogus'.*see --help" --bogus)
   lcec_add_cli_test(cli_missing_input 1 "/nonexistent" --kitti-raw /nonexistent)
@@ -146,11 +149,11 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
                     --intrinsics /nonexistent/camera.yaml)
   # Your own frames: the PJLab frame through a --sequence list (written here, since the data's
   # folder is the machine's), read with the monitor at its ground truth (one frame: no decision yet).
+  # Without the data it shows as skipped (check_command.cmake's REQUIRE_PATH).
   set(pjlab ${PROJECT_SOURCE_DIR}/../shared/data/pjlab_opencalib/scene_auto)
-  if(EXISTS ${pjlab}/calib.pcd)
-    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt "# cloud image\n${pjlab}/calib.pcd ${pjlab}/calib.png\n")
-    lcec_add_cli_test(cli_sequence_pjlab 3 "frame 0 \\(calib\\): offset .*check: not_enough_evidence after 1 frames" --check --quiet
-                      --sequence ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt --intrinsics ${pjlab}/center_camera-intrinsic.json
-                      --extrinsics ${pjlab}/top_center_lidar-to-center_camera-extrinsic.json --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence_out)
-  endif()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt "# cloud image\n${pjlab}/calib.pcd ${pjlab}/calib.png\n")
+  lcec_add_cli_test(cli_sequence_pjlab 3 "frame 0 \\(calib\\): offset .*check: not_enough_evidence after 1 frames" REQUIRE_PATH ${pjlab}/calib.pcd
+                    --check --quiet
+                    --sequence ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence/pjlab.txt --intrinsics ${pjlab}/center_camera-intrinsic.json
+                    --extrinsics ${pjlab}/top_center_lidar-to-center_camera-extrinsic.json --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/sequence_out)
 endif()
