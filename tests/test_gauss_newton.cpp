@@ -376,47 +376,102 @@ TEST_CASE_TEMPLATE("refine_pose: converges on noise-free data from 2 deg / 10 cm
   }
 }
 
-TEST_CASE("refine_pose: the covariance's 1-sigma matches the spread over 200 noise seeds (1 px)") {
+namespace {
+
+/// The reported covariance against the spread of 200 noise seeds: one geometry of `n`
+/// points, each seed with fresh 1 px noise and a fresh `outliers` fraction of pixels
+/// uniform in the image, refined with the term `make_term(camera, scene, depth_factors)`
+/// builds (the factors of Eq. (8) for the scene's depths, for the depth-weighted G).
+struct CovarianceCheck {
+  Vec6<double> sigma_ratio;  ///< empirical / predicted 1-sigma per tangent axis [omega; v]
+  double mean_mahalanobis2 = 0;  ///< 6 for a calibrated covariance
+};
+
+template <class MakeTerm>
+CovarianceCheck check_covariance(int n, double outliers, const MakeTerm& make_term) {
   lcec::Random geometry_rng(3001);
   const lcec::Isometry3d T_true = truth_pose();
   const lcec::PinholeCamerad camera = make_camera<double>(false);
-  const Scene clean = make_scene(geometry_rng, camera, T_true, 60, 0.0);
+  const Scene clean = make_scene(geometry_rng, camera, T_true, n, 0.0);
   constexpr int kSeeds = 200;
   Mat6<double> empirical = Mat6<double>::Zero(), predicted = Mat6<double>::Zero();
   double mahalanobis = 0;
   for (int seed = 0; seed < kSeeds; ++seed) {
     lcec::Random rng(static_cast<std::uint64_t>(3100 + seed));
-    std::vector<Eigen::Vector2d> pixels = clean.pixels;
-    for (auto& p : pixels) {
+    Scene scene = clean;
+    for (auto& p : scene.pixels) {
       p.x() += rng.normal();
       p.y() += rng.normal();
+      if (rng.uniform() < outliers) {
+        p.x() = rng.uniform(-0.5, camera.width() - 0.5);
+        p.y() = rng.uniform(-0.5, camera.height() - 0.5);
+      }
     }
-    const lcec::ReprojectionTerm term(camera, clean.points_lidar, pixels);
+    const auto [d_min, d_max] = std::minmax_element(scene.depths.begin(), scene.depths.end());
+    const std::vector<double> factors = lcec::depth_weight_factors(scene.depths, *d_min, *d_max);
+    const auto term = make_term(camera, scene, factors);
     const lcec::LmResult<double> result = refine<double>(perturbed(T_true, rng, 2 * kDeg, 0.1), term);
     REQUIRE(result.status == lcec::LmStatus::converged);
-    REQUIRE(result.covariance.allFinite());
+    REQUIRE(lcec::all_finite(result.covariance));
     // error as a left perturbation at the truth: T_est = exp(delta) T_true
     const Vec6<double> delta = lcec::se3_log(lcec::Isometry3d(result.T_refined * T_true.inverse()));
     empirical += delta * delta.transpose();
     predicted += result.covariance;
     mahalanobis += delta.dot(result.covariance.ldlt().solve(delta));
   }
-  empirical /= kSeeds;
-  predicted /= kSeeds;
-  MESSAGE("empirical / predicted 1-sigma per tangent axis [omega; v]: "
-          << (empirical.diagonal().cwiseQuotient(predicted.diagonal())).cwiseSqrt().transpose() << "; mean Mahalanobis^2 "
-          << mahalanobis / kSeeds << " (6 expected)");
+  CovarianceCheck check;
+  check.sigma_ratio = (empirical.diagonal().cwiseQuotient(predicted.diagonal())).cwiseSqrt();
+  check.mean_mahalanobis2 = mahalanobis / kSeeds;
+  MESSAGE("empirical / predicted 1-sigma per tangent axis [omega; v]: " << check.sigma_ratio.transpose() << "; mean Mahalanobis^2 "
+                                                                         << check.mean_mahalanobis2 << " (6 expected)");
+  return check;
+}
+
+}  // namespace
+
+TEST_CASE("refine_pose: the covariance's 1-sigma matches the spread over 200 noise seeds (1 px)") {
+  const CovarianceCheck check = check_covariance(60, 0.0, [](const lcec::PinholeCamerad& camera, const Scene& scene, const std::vector<double>&) {
+    return lcec::ReprojectionTerm(camera, scene.points_lidar, scene.pixels);
+  });
   for (int k = 0; k < 6; ++k) {
-    const double ratio = std::sqrt(empirical(k, k) / predicted(k, k));
     CAPTURE(k);
-    CAPTURE(std::sqrt(predicted(k, k)));
-    CAPTURE(std::sqrt(empirical(k, k)));
-    CHECK(ratio > 0.7);
-    CHECK(ratio < 1.3);
+    CHECK(check.sigma_ratio(k) > 0.7);
+    CHECK(check.sigma_ratio(k) < 1.3);
   }
-  // mean squared Mahalanobis distance: 6 for a calibrated covariance
-  CHECK(mahalanobis / kSeeds > 6 * 0.7);
-  CHECK(mahalanobis / kSeeds < 6 * 1.3);
+  CHECK(check.mean_mahalanobis2 > 6 * 0.7);
+  CHECK(check.mean_mahalanobis2 < 6 * 1.3);
+}
+
+TEST_CASE("refine_pose: with 20 % outliers, Cauchy's covariance matches 200 seeds; the depth-weighted G's is 1.3-1.4x too small") {
+  SUBCASE("Cauchy") {
+    const CovarianceCheck check = check_covariance(150, 0.2, [](const lcec::PinholeCamerad& camera, const Scene& scene, const std::vector<double>&) {
+      return lcec::ReprojectionTerm(camera, scene.points_lidar, scene.pixels, lcec::CauchyLoss{2.0});
+    });
+    // Measured: 0.89-1.03 per axis, Mahalanobis^2 5.7: as calibrated as least squares.
+    for (int k = 0; k < 6; ++k) {
+      CAPTURE(k);
+      CHECK(check.sigma_ratio(k) > 0.7);
+      CHECK(check.sigma_ratio(k) < 1.3);
+    }
+    CHECK(check.mean_mahalanobis2 > 6 * 0.7);
+    CHECK(check.mean_mahalanobis2 < 6 * 1.3);
+  }
+  SUBCASE("the depth-weighted G of the pipeline") {
+    const CovarianceCheck check = check_covariance(150, 0.2, [](const lcec::PinholeCamerad& camera, const Scene& scene, const std::vector<double>& factors) {
+      return lcec::ReprojectionTerm(camera, scene.points_lidar, scene.pixels, lcec::DepthWeightedLoss{}, factors);
+    });
+    // G's IRLS weight falls by 4x across the noise itself (|r| 0..3 px), so the Gauss-Newton
+    // curvature overstates the information: measured 1.26-1.45x more spread than reported
+    // per axis, Mahalanobis^2 11.2. LmResult::covariance documents this; these bounds keep
+    // the documented figure honest.
+    for (int k = 0; k < 6; ++k) {
+      CAPTURE(k);
+      CHECK(check.sigma_ratio(k) > 1.1);
+      CHECK(check.sigma_ratio(k) < 1.7);
+    }
+    CHECK(check.mean_mahalanobis2 > 6 * 1.3);
+    CHECK(check.mean_mahalanobis2 < 6 * 2.5);
+  }
 }
 
 TEST_CASE("refine_pose: with 20 % gross outliers, Cauchy and the depth-weighted G beat least squares") {

@@ -98,7 +98,9 @@ struct CalibrationResult {
   std::string reason;
   Isometry3<Scalar> T_camera_lidar = Isometry3<Scalar>::Identity();
   /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar, from the joint cost's
-  /// curvature alone; NaN when unknown. quality.sigma_* is the honest per-axis uncertainty.
+  /// curvature alone (for the depth-weighted G about 1.35x too small per axis on noise
+  /// alone, and blind to bias: see LmResult::covariance); NaN when unknown.
+  /// quality.sigma_* is the honest per-axis uncertainty.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
   MountingPrior prior;                                          ///< the prior the search was sized by
   Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began (the prior's pose)

@@ -734,7 +734,11 @@ struct LmResult {
   Scalar final_cost = std::numeric_limits<Scalar>::quiet_NaN();
   /// Covariance of the tangent [omega (rad); v (m)] of a left perturbation at the solution:
   /// sigma^2 (J^T W J)^-1 with sigma^2 = sum_i w_i |r_i|^2 / (count - 6), the residual
-  /// variance estimate. NaN when J^T W J is singular or count <= 6.
+  /// variance estimate. NaN when J^T W J is singular or count <= 6. Checked against the
+  /// spread over 200 noise seeds (test_gauss_newton): least squares and Cauchy (with 20 %
+  /// outliers) within 10 %; the depth-weighted G of Eq. (8), whose weights fall across the
+  /// noise itself, 1.3-1.4x too small per axis (J^T W J overstates its curvature). Take it as
+  /// a lower bound for G; CalibrationResult::quality's sigmas come from independent estimates.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
   /// Scalar residuals (rows of J) at the solution: 2 per imaged reprojection point.
   int residuals_used = 0;
