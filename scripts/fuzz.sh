@@ -7,7 +7,8 @@
 # Usage: scripts/fuzz.sh [SECONDS]   fuzz each harness SECONDS (default 20)
 #        scripts/fuzz.sh --check     run every corpus file, regressions included, through its
 #                                    harness once, without fuzzing
-# Environment: BUILD_DIR (default build/fuzz), JOBS (build jobs, default all cores).
+# Environment: BUILD_DIR (default build/fuzz), JOBS (build jobs, default all cores),
+# FUZZ_SEED (libFuzzer's -seed; default: a new one each run; CI fixes it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -42,6 +43,9 @@ done
 # Longest input to try: room for the largest seed of each format.
 declare -A max_len=([image]=16384 [pcd]=8192)
 options=(-timeout=10 -rss_limit_mb=2048)
+if [[ -n ${FUZZ_SEED:-} ]]; then
+  options+=(-seed="$FUZZ_SEED")
+fi
 
 if [[ $mode == check ]]; then
   work="$build_dir/fuzz-check"
