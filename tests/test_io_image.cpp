@@ -454,11 +454,10 @@ TEST_CASE("bytes that are not an image are a FormatError naming the path and the
     const lcec::ImageInfo info = lcec::read_image_info(path);
     CHECK(info.width == 64);
     CHECK(info.height == 64);
-    // ... but decoding the pixels fails with stb's reason.
+    // ... but decoding is refused: the IDAT chunk runs past the end of the file.
     std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path); });
     CHECK(contains(message, path));
-    CHECK(contains(message, "truncated"));
-    CHECK(contains(message, "stb_image: "));
+    CHECK(contains(message, "truncated or corrupt PNG: the chunk at byte 33 claims"));
     message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_grey(path); });
     CHECK(contains(message, path));
   }
@@ -473,8 +472,8 @@ TEST_CASE("real data: the first 100 bytes of a KITTI PNG are a FormatError" * LC
   write_bytes(path, bytes);
   const std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_image_rgb(path); });
   CHECK(contains(message, path));
-  // 100 bytes cannot hold 1242x375 pixels: the limits refuse it before stb decodes.
-  CHECK(contains(message, "most of its pixels cannot be in the file"));
+  // Refused before stb decodes: its first IDAT chunk runs past the end of the file.
+  CHECK(contains(message, "truncated or corrupt PNG"));
   MESSAGE("truncated KITTI PNG: " << message);
 }
 
@@ -706,6 +705,15 @@ TEST_CASE("ImageLimits: more pixels than max_pixels, or a header claiming far mo
   CHECK(contains(message, huge));
   CHECK(contains(message, "max_expansion"));
   CHECK(contains(message, "most of its pixels cannot be in the file"));
+
+  // A chunk claiming more bytes than the file holds (stb reserved the claimed 1.5 GB for it).
+  std::vector<std::uint8_t> liar = read_bytes(path);
+  liar.resize(60);
+  liar[33] = 0x5D, liar[34] = 0x00, liar[35] = 0x00, liar[36] = 0xA1;  // IDAT length 0x5D0000A1
+  const std::string liar_path = tmp_path("chunk_past_end.png");
+  write_bytes(liar_path, liar);
+  CHECK(lcec::read_image_info(liar_path).width == 64);
+  CHECK(contains(message_of<lcec::FormatError>([&] { (void)lcec::read_image_grey(liar_path); }), "claims 1560281249 bytes"));
 
   lcec::ImageLimits broken;
   broken.max_expansion = std::numeric_limits<double>::quiet_NaN();

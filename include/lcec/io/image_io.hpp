@@ -119,7 +119,8 @@ inline std::string shortest_text(double value) {
 }
 
 /// Throws FormatError when the header asks for more than `limits` allow (InvalidArgument
-/// for limits that are not usable).
+/// for limits that are not usable), or a PNG chunk runs past the end of the file: the
+/// checks before decoding.
 inline void check_image_limits(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
   if (!(limits.max_pixels >= 1) || !(limits.max_expansion > 0.0) || !std::isfinite(limits.max_expansion)) {
     throw InvalidArgument(what + " '" + path + "': ImageLimits need max_pixels >= 1 and a finite max_expansion > 0, got " +
@@ -134,6 +135,7 @@ inline void check_image_limits(const ImageFile& file, const ImageLimits& limits,
                       " pixels, more than ImageLimits::max_pixels = " + std::to_string(limits.max_pixels));
   }
   if (file.format == ImageFormat::pnm) return;  // parse_pnm_header found every raster byte in the file
+  if (file.format == ImageFormat::png) check_png_chunks(file.bytes, path, what);
   const double decoded_bytes = static_cast<double>(pixels) * info.channels * (info.bits_per_channel / 8);
   if (decoded_bytes > limits.max_expansion * static_cast<double>(file.bytes.size())) {
     throw FormatError(what + " '" + path + "': the " + format_name(file.format) + " header says " + size + " x " +

@@ -2,9 +2,10 @@
 /// \file
 /// The image formats lcec reads, recognised by their first bytes, and the checks that run
 /// before a file reaches a decoder (internal to lcec/io):
-///  - PNG and JPEG go to stb_image, JPEG only after its marker segments are walked and
-///    every Huffman table is checked (stb_image 2.27 writes past its tables for a DHT
-///    segment of more than 256 codes);
+///  - PNG and JPEG go to stb_image, PNG only after its chunk lengths are checked against the
+///    file, JPEG only after its marker segments are walked and every Huffman table is
+///    checked (stb_image 2.27 writes past its tables for a DHT segment of more than 256
+///    codes);
 ///  - binary PGM / PPM (P5 / P6, 8 and 16 bit) are read here: stb's PNM path reads past
 ///    its buffer for 16-bit files.
 /// Every other format stb knows (BMP, TGA, PSD, GIF, HDR, PIC) is refused, so rarely used
@@ -95,6 +96,25 @@ inline void check_jpeg_segments(const std::vector<std::uint8_t>& bytes, const st
       while (at + 1 < size && !(bytes[at] == 0xFF && bytes[at + 1] != 0x00 && !(bytes[at + 1] >= 0xD0 && bytes[at + 1] <= 0xD7))) ++at;
       if (at + 1 >= size) return;  // no EOI: truncated, the decoder reports it
     }
+  }
+}
+
+/// Walks a PNG's chunks and checks that each one's length fits in the file: stb_image
+/// reserves an IDAT chunk's claimed length before reading it (2 GB for a 212-byte file, found
+/// by fuzz_image). Run before decoding only: a cut file still has a readable header.
+inline void check_png_chunks(const std::vector<std::uint8_t>& bytes, const std::string& path, const std::string& what) {
+  std::size_t at = 8;  // after the signature
+  while (at + 8 <= bytes.size()) {
+    const std::uint64_t length = (std::uint64_t{bytes[at]} << 24) | (std::uint64_t{bytes[at + 1]} << 16) |
+                                 (std::uint64_t{bytes[at + 2]} << 8) | bytes[at + 3];
+    const std::string type(reinterpret_cast<const char*>(bytes.data() + at + 4), 4);
+    const std::uint64_t after = bytes.size() - at - 8;  // bytes after the length and type
+    if (length + 4 > after) {  // + the CRC
+      throw FormatError(what + " '" + path + "': truncated or corrupt PNG: the chunk at byte " + std::to_string(at) + " claims " +
+                        std::to_string(length) + " bytes, the file has " + std::to_string(after) + " after its header");
+    }
+    if (type == "IEND") return;
+    at += 12 + static_cast<std::size_t>(length);
   }
 }
 
