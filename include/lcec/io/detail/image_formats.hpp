@@ -172,7 +172,7 @@ inline PnmHeader parse_pnm_header(const std::vector<std::uint8_t>& bytes, const 
 inline std::uint16_t pnm_sample(const std::vector<std::uint8_t>& bytes, const PnmHeader& header, std::size_t i, const std::string& path,
                                 const std::string& what) {
   const std::uint8_t* raster = bytes.data() + header.data_offset;
-  const std::uint16_t value = header.bytes_per_sample() == 2 ? static_cast<std::uint16_t>((raster[2 * i] << 8) | raster[2 * i + 1]) : raster[i];
+  const std::uint16_t value = header.bytes_per_sample() == 2 ? static_cast<std::uint16_t>((raster[2 * i] << 8) | raster[2 * i + 1]) : std::uint16_t{raster[i]};
   if (value > header.maxval) {
     throw FormatError(what + " '" + path + "': PGM/PPM sample " + std::to_string(i) + " is " + std::to_string(value) + ", above the maxval " +
                       std::to_string(header.maxval));
