@@ -45,8 +45,6 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <locale>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -64,15 +62,6 @@ namespace detail {
 /// Throws FormatError "<source>: line <line>: <problem>" ("<source>: <problem>" for line 0).
 [[noreturn]] inline void intrinsics_fail(const std::string& source, int line, const std::string& problem) {
   throw FormatError(source + (line > 0 ? ": line " + std::to_string(line) : std::string()) + ": " + problem);
-}
-
-/// A number for a message: shortest round-trip-ish text, independent of the global locale.
-inline std::string intrinsics_text(double value) {
-  std::ostringstream out;
-  out.imbue(std::locale::classic());
-  out.precision(12);
-  out << value;
-  return out.str();
 }
 
 /// "640x480", with '?' for a side that is not known (0).
@@ -103,7 +92,7 @@ inline RadTanDistortion<double> intrinsics_distortion(const std::vector<double>&
   for (std::size_t i = 5; i < c.size() && i < 14; ++i) {
     if (c[i] != 0) {
       intrinsics_fail(source, line,
-                      std::string("distortion coefficient ") + kNames[i] + " = " + intrinsics_text(c[i]) +
+                      std::string("distortion coefficient ") + kNames[i] + " = " + message_number(c[i]) +
                           " is not zero, but PinholeCamera models only k1 k2 p1 p2 k3 (OpenCV's radial-tangential distortion)");
     }
   }
@@ -123,15 +112,15 @@ inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int
   if (!all_finite(K)) intrinsics_fail(source, line, "K has a non-finite entry");
   if (std::abs(K(2, 0)) > kTolerance || std::abs(K(2, 1)) > kTolerance || std::abs(K(2, 2) - 1) > kTolerance) {
     intrinsics_fail(source, line,
-                    "the last row of K must be [0 0 1], got [" + intrinsics_text(K(2, 0)) + " " + intrinsics_text(K(2, 1)) + " " +
-                        intrinsics_text(K(2, 2)) + "]");
+                    "the last row of K must be [0 0 1], got [" + message_number(K(2, 0)) + " " + message_number(K(2, 1)) + " " +
+                        message_number(K(2, 2)) + "]");
   }
-  if (std::abs(K(1, 0)) > kTolerance) intrinsics_fail(source, line, "K(1,0) must be 0, got " + intrinsics_text(K(1, 0)));
+  if (std::abs(K(1, 0)) > kTolerance) intrinsics_fail(source, line, "K(1,0) must be 0, got " + message_number(K(1, 0)));
   if (std::abs(K(0, 1)) > kTolerance) {
-    intrinsics_fail(source, line, "the skew K(0,1) must be 0 (PinholeCamera has no skew), got " + intrinsics_text(K(0, 1)));
+    intrinsics_fail(source, line, "the skew K(0,1) must be 0 (PinholeCamera has no skew), got " + message_number(K(0, 1)));
   }
-  if (!(K(0, 0) > 0)) intrinsics_fail(source, line, "fx = K(0,0) must be > 0, got " + intrinsics_text(K(0, 0)));
-  if (!(K(1, 1) > 0)) intrinsics_fail(source, line, "fy = K(1,1) must be > 0, got " + intrinsics_text(K(1, 1)));
+  if (!(K(0, 0) > 0)) intrinsics_fail(source, line, "fx = K(0,0) must be > 0, got " + message_number(K(0, 0)));
+  if (!(K(1, 1) > 0)) intrinsics_fail(source, line, "fy = K(1,1) must be > 0, got " + message_number(K(1, 1)));
   try {
     return PinholeCamerad(K(0, 0), K(1, 1), K(0, 2), K(1, 2), width, height, distortion);
   } catch (const Error& error) {
@@ -476,7 +465,7 @@ inline PinholeCamerad camera_from_camera_info_yaml(const std::string& text, cons
 }
 
 /// read_camera_intrinsics for a plain-text file.
-inline PinholeCamerad camera_from_intrinsics_text(const std::string& text, const std::string& path, int width, int height) {
+inline PinholeCamerad camera_from_message_number(const std::string& text, const std::string& path, int width, int height) {
   const std::string source = "camera intrinsics file '" + path + "' (plain text)";
   std::vector<double> numbers;
   std::vector<int> lines;  // line of each number
@@ -536,7 +525,7 @@ inline PinholeCamerad read_camera_intrinsics(const std::string& path, int width 
   const std::size_t first = detail::intrinsics_first_char(text);
   if (first < text.size() && text[first] == '{') return read_opencalib_intrinsics(path, width, height);
   if (detail::has_camera_matrix_key(text)) return detail::camera_from_camera_info_yaml(text, path, width, height);
-  return detail::camera_from_intrinsics_text(text, path, width, height);
+  return detail::camera_from_message_number(text, path, width, height);
 }
 
 }  // namespace lcec

@@ -111,20 +111,13 @@ inline ImageFile open_image_file(const std::string& path, const std::string& wha
   return file;
 }
 
-/// `value` as printf's %g writes it (2048, not 2048.000000).
-inline std::string shortest_text(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", value);
-  return text;
-}
-
-/// Throws FormatError when the header asks for more than `limits` allow (InvalidArgument
-/// for limits that are not usable), or a PNG chunk runs past the end of the file: the
-/// checks before decoding.
-inline void check_image_limits(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
+/// The checks before decoding: throws FormatError when the header asks for more than
+/// `limits` allow or a PNG chunk runs past the end of the file (InvalidArgument for limits
+/// that are not usable).
+inline void check_before_decoding(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
   if (!(limits.max_pixels >= 1) || !(limits.max_expansion > 0.0) || !std::isfinite(limits.max_expansion)) {
     throw InvalidArgument(what + " '" + path + "': ImageLimits need max_pixels >= 1 and a finite max_expansion > 0, got " +
-                          std::to_string(limits.max_pixels) + " and " + shortest_text(limits.max_expansion));
+                          std::to_string(limits.max_pixels) + " and " + message_number(limits.max_expansion));
   }
   const ImageInfo& info = file.info;
   const std::string size = std::to_string(info.width) + "x" + std::to_string(info.height);
@@ -141,7 +134,7 @@ inline void check_image_limits(const ImageFile& file, const ImageLimits& limits,
     throw FormatError(what + " '" + path + "': the " + format_name(file.format) + " header says " + size + " x " +
                       std::to_string(info.channels) + " channels, " + std::to_string(static_cast<long long>(decoded_bytes)) +
                       " bytes from a file of " + std::to_string(file.bytes.size()) + ", more than ImageLimits::max_expansion = " +
-                      shortest_text(limits.max_expansion) + " per byte: most of its pixels cannot be in the file");
+                      message_number(limits.max_expansion) + " per byte: most of its pixels cannot be in the file");
   }
 }
 
@@ -167,7 +160,7 @@ struct DecodedImage8 {
 /// Decodes within `limits` to 8 bits per sample: 16-bit PNG samples keep their high byte
 /// (stb's rule), PGM / PPM samples become round(255 s / maxval).
 inline DecodedImage8 decode_8bit(const ImageFile& file, const ImageLimits& limits, const std::string& path, const std::string& what) {
-  check_image_limits(file, limits, path, what);
+  check_before_decoding(file, limits, path, what);
   DecodedImage8 out;
   out.channels = file.info.channels;
   if (file.format == ImageFormat::pnm) {
@@ -314,7 +307,7 @@ inline Image<std::uint16_t> read_image_u16(const std::string& path, const ImageL
                       std::to_string(info.height) + ", " + std::to_string(info.channels) +
                       " channels); read it with read_image_grey or read_image_rgb");
   }
-  detail::check_image_limits(file, limits, path, what);
+  detail::check_before_decoding(file, limits, path, what);
   Image<std::uint16_t> image(info.width, info.height, info.channels);
   std::uint16_t* dst = image.data();
   const std::size_t samples = image.size();

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <fstream>
+#include <locale>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <sys/stat.h>
@@ -40,6 +42,16 @@ inline std::vector<std::uint8_t> read_file_bytes(const std::string& path, const 
     throw IoError(what + " '" + path + "': read failed after " + std::to_string(in.gcount()) + " of " + std::to_string(size) + " bytes");
   }
   return bytes;
+}
+
+/// A number for a message: 12 significant digits without trailing zeros (2048, not
+/// 2048.000000), independent of the global locale.
+inline std::string message_number(double value) {
+  std::ostringstream out;
+  out.imbue(std::locale::classic());
+  out.precision(12);
+  out << value;
+  return out.str();
 }
 
 /// 3 when `text` starts with a UTF-8 byte-order mark, else 0.
