@@ -427,19 +427,25 @@ CovarianceCheck check_covariance(int n, double outliers, const MakeTerm& make_te
   return check;
 }
 
+/// Every axis's ratio in (ratio_low, ratio_high) and the mean Mahalanobis^2 in
+/// 6 x (mahalanobis_low, mahalanobis_high).
+void check_spread(const CovarianceCheck& check, double ratio_low, double ratio_high, double mahalanobis_low, double mahalanobis_high) {
+  for (int k = 0; k < 6; ++k) {
+    CAPTURE(k);
+    CHECK(check.sigma_ratio(k) > ratio_low);
+    CHECK(check.sigma_ratio(k) < ratio_high);
+  }
+  CHECK(check.mean_mahalanobis2 > 6 * mahalanobis_low);
+  CHECK(check.mean_mahalanobis2 < 6 * mahalanobis_high);
+}
+
 }  // namespace
 
 TEST_CASE("refine_pose: the covariance's 1-sigma matches the spread over 200 noise seeds (1 px)") {
   const CovarianceCheck check = check_covariance(60, 0.0, [](const lcec::PinholeCamerad& camera, const Scene& scene, const std::vector<double>&) {
     return lcec::ReprojectionTerm(camera, scene.points_lidar, scene.pixels);
   });
-  for (int k = 0; k < 6; ++k) {
-    CAPTURE(k);
-    CHECK(check.sigma_ratio(k) > 0.7);
-    CHECK(check.sigma_ratio(k) < 1.3);
-  }
-  CHECK(check.mean_mahalanobis2 > 6 * 0.7);
-  CHECK(check.mean_mahalanobis2 < 6 * 1.3);
+  check_spread(check, 0.7, 1.3, 0.7, 1.3);
 }
 
 TEST_CASE("refine_pose: with 20 % outliers, Cauchy's covariance matches 200 seeds; the depth-weighted G's is 1.3-1.4x too small") {
@@ -448,13 +454,7 @@ TEST_CASE("refine_pose: with 20 % outliers, Cauchy's covariance matches 200 seed
       return lcec::ReprojectionTerm(camera, scene.points_lidar, scene.pixels, lcec::CauchyLoss{2.0});
     });
     // Measured: 0.89-1.03 per axis, Mahalanobis^2 5.7: as calibrated as least squares.
-    for (int k = 0; k < 6; ++k) {
-      CAPTURE(k);
-      CHECK(check.sigma_ratio(k) > 0.7);
-      CHECK(check.sigma_ratio(k) < 1.3);
-    }
-    CHECK(check.mean_mahalanobis2 > 6 * 0.7);
-    CHECK(check.mean_mahalanobis2 < 6 * 1.3);
+    check_spread(check, 0.7, 1.3, 0.7, 1.3);
   }
   SUBCASE("the depth-weighted G of the pipeline") {
     const CovarianceCheck check = check_covariance(150, 0.2, [](const lcec::PinholeCamerad& camera, const Scene& scene, const std::vector<double>& factors) {
@@ -464,13 +464,7 @@ TEST_CASE("refine_pose: with 20 % outliers, Cauchy's covariance matches 200 seed
     // curvature overstates the information: measured 1.26-1.45x more spread than reported
     // per axis, Mahalanobis^2 11.2. LmResult::covariance documents this; these bounds keep
     // the documented figure honest.
-    for (int k = 0; k < 6; ++k) {
-      CAPTURE(k);
-      CHECK(check.sigma_ratio(k) > 1.1);
-      CHECK(check.sigma_ratio(k) < 1.7);
-    }
-    CHECK(check.mean_mahalanobis2 > 6 * 1.3);
-    CHECK(check.mean_mahalanobis2 < 6 * 2.5);
+    check_spread(check, 1.1, 1.7, 1.3, 2.5);
   }
 }
 

@@ -19,6 +19,17 @@ lcec::Isometry3d kitti_like_T_camera_lidar(double yaw_offset = 0) {
   return T;
 }
 
+/// 1000 correspondences of the KITTI-like mount turned by 0.01 seed rad, 1 px noise, 50 %
+/// outliers, depths 4-60 m.
+lcec::sim::CorrespondenceSet<double> noisy_half_outliers(const lcec::PinholeCamerad& camera, std::uint64_t seed) {
+  lcec::sim::CorrespondenceOptions data;
+  data.count = 1000;
+  data.outlier_ratio = 0.5;
+  data.noise_px = 1.0;
+  data.seed = seed;
+  return lcec::sim::make_correspondences(camera, kitti_like_T_camera_lidar(0.01 * static_cast<double>(seed)), data);
+}
+
 }  // namespace
 
 TEST_CASE("noise-free data with planted outliers: exact pose and exact inlier mask") {
@@ -46,12 +57,7 @@ TEST_CASE("1 px noise, N = 1000, 50 % outliers, depths 4-60 m: every one of 100 
   double worst_rotation = 0, worst_translation = 0;
   int failures = 0;
   for (std::uint64_t seed = 0; seed < 100; ++seed) {
-    lcec::sim::CorrespondenceOptions data;
-    data.count = 1000;
-    data.outlier_ratio = 0.5;
-    data.noise_px = 1.0;
-    data.seed = seed;
-    const auto set = lcec::sim::make_correspondences(camera, kitti_like_T_camera_lidar(0.01 * static_cast<double>(seed)), data);
+    const auto set = noisy_half_outliers(camera, seed);
     lcec::PnpRansacOptions options;
     options.ransac.max_error = 4.0;  // ~2.8 sigma of the 2D error norm
     options.ransac.seed = seed;
@@ -158,12 +164,7 @@ TEST_CASE("float: 20 seeds of 1 px noise and 50 % outliers give the double resul
   const lcec::PinholeCamera<float> camera_f = camera.cast<float>();
   double worst_from_truth = 0, worst_from_double = 0;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
-    lcec::sim::CorrespondenceOptions data;
-    data.count = 1000;
-    data.outlier_ratio = 0.5;
-    data.noise_px = 1.0;
-    data.seed = seed;
-    const auto set = lcec::sim::make_correspondences(camera, kitti_like_T_camera_lidar(0.01 * static_cast<double>(seed)), data);
+    const auto set = noisy_half_outliers(camera, seed);
     std::vector<Eigen::Vector3f> points;
     std::vector<Eigen::Vector2f> pixels;
     for (const auto& p : set.points_lidar) points.push_back(p.cast<float>());
