@@ -45,10 +45,12 @@ Sources (at most one; none = the built-in synthetic street sequence):
     --scenes N                  number of scenes (default 10)
     --beams 64|32|16            LiDAR model (default 64)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
-    --rig kitti|vehicle|side    the mounting (default kitti): vehicle = clouds in a vehicle
+    --rig kitti|vehicle|side|rear
+                                the mounting (default kitti): vehicle = clouds in a vehicle
                                 frame, camera 2.66 m from their origin, 1920x1280 distorted;
-                                side = a camera looking left, 1920x1200 distorted. The prior's
-                                pose is the rig's nominal mounting
+                                side = a camera looking left, 1920x1200 distorted; rear = a
+                                camera looking back, 1440x1080 distorted. The prior's pose is
+                                the rig's nominal mounting
   --kitti-raw DIR [--frames a:b[:step]]
                               a KITTI raw drive (image_02/data, velodyne_points/data, calib
                               files in DIR/calib, DIR or the date folder above)
@@ -101,7 +103,9 @@ Stages:
   --views auto|N              virtual views per pathway: auto = Eq. (4), N = a fixed count
   --segmenter graph           the segmenter (graph: Felzenszwalb-Huttenlocher, the only one)
   --working-size N            longest image side of the image-side stages (default 1280;
-                              0 = full resolution); the intrinsics are scaled exactly
+                              0 = no limit); the intrinsics are scaled exactly
+  --working-pixels N          most pixels of an image-side stage's image (default 600000,
+                              about KITTI's 1242x375; 0 = no limit); both 0 = full resolution
   --threads N                 worker threads, 0 = all cores (default 0); same result at any N
 
 Checking an extrinsic instead of calibrating:
@@ -246,7 +250,7 @@ Args parse_args(int argc, char** argv) {
   const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
                                            "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
-                                           "--initial-error", "--prior", "--working-size", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
+                                           "--initial-error", "--prior", "--working-size", "--working-pixels", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
     return std::find(list.begin(), list.end(), s) != list.end();
@@ -289,7 +293,7 @@ Args parse_args(int argc, char** argv) {
   }
   if (has("--rig")) {
     args.rig = given["--rig"];
-    if (!is_one_of(args.rig, {"kitti", "vehicle", "side"})) throw UsageError("--rig: must be kitti, vehicle or side, got '" + args.rig + "'");
+    if (!is_one_of(args.rig, {"kitti", "vehicle", "side", "rear"})) throw UsageError("--rig: must be kitti, vehicle, side or rear, got '" + args.rig + "'");
   }
 
   if (has("--kitti-raw") || has("--kitti360") || has("--kitti-object")) args.source_dir = given["--" + args.source];
@@ -351,6 +355,7 @@ Args parse_args(int argc, char** argv) {
     if (!(args.focal_scale >= 0.5 && args.focal_scale <= 2.0)) throw UsageError("--focal-scale: expected a factor in [0.5, 2]");
   }
   if (has("--working-size")) options.working_max_side = static_cast<int>(parse_integer("--working-size", given["--working-size"], 0, 100000));
+  if (has("--working-pixels")) options.working_max_pixels = static_cast<long>(parse_integer("--working-pixels", given["--working-pixels"], 0, 1000000000));
   if (has("--coarse")) {
     const std::string& c = given["--coarse"];
     if (c == "global") {
@@ -577,6 +582,7 @@ Source synthetic_source(const Args& args, bool quiet) {
   options.lidar = lcec::sim::LidarModel::with_beams(args.beams);
   const lcec::sim::Rig rig = args.rig == "vehicle" ? lcec::sim::vehicle_frame_rig()
                              : args.rig == "side"  ? lcec::sim::side_camera_rig()
+                             : args.rig == "rear"  ? lcec::sim::rear_camera_rig()
                                                    : lcec::sim::kitti_rig();
   rig.apply(options);
   // Larger images render at one ray per pixel (the working resolution averages them anyway).
@@ -860,6 +866,9 @@ int run(Args& args) {
   std::optional<lcec::CalibrationError<double>> error;
   if (source.truth) error = lcec::calibration_error(result.T_camera_lidar, *source.truth);
   std::cout << "source: " << source.description << "\n";
+  const lcec::PinholeCamerad& working = calibrator.working_camera();
+  std::cout << "working resolution: " << working.width() << "x" << working.height() << " (images " << source.camera.width() << "x"
+            << source.camera.height() << ")\n";
   print_result(result, error, source.truth, reading_seconds);
 
   const fs::path out(args.output);

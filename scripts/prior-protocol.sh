@@ -8,7 +8,7 @@
 # frames 0:5 are the ones the defaults were tuned on, 5:10 the ones reported.
 #   scripts/prior-protocol.sh [-n N] [-b lcec-calibrate] [SET ...]
 # SET: raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle
-# sim-side (default: all). The simulator sets use --seed for the starts and the scenes alike.
+# sim-side sim-rear (default: all). The simulator sets use --seed for the starts and the scenes alike.
 # Data from $LCEC_DATA_DIR, else ../shared/data beside the checkout.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -28,7 +28,7 @@ if [ -z "$bin" ]; then
   bin=build/demo/examples/lcec-calibrate
 fi
 sets=("$@")
-[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle sim-side)
+[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim-vehicle sim-side sim-rear)
 
 # shellcheck source=scripts/protocol-sets.sh
 . scripts/protocol-sets.sh

@@ -16,6 +16,7 @@ args_of() {
     sim16) echo "--scenes 10 --beams 16" ;;
     sim-vehicle) echo "--scenes 10 --rig vehicle" ;;
     sim-side) echo "--scenes 10 --rig side" ;;
+    sim-rear) echo "--scenes 10 --rig rear" ;;
     *) echo "protocol: unknown set '$1'" >&2; return 1 ;;
   esac
 }

@@ -67,7 +67,7 @@ if [ -z "$bin" ]; then
   bin=build/demo/examples/lcec-calibrate
 fi
 sets=("$@")
-[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim32 sim16 sim-vehicle sim-side)
+[ ${#sets[@]} -gt 0 ] || sets=(raw-tune raw-report 360-tune 360-report object pjlab-auto pjlab-manual nuscenes sim sim32 sim16 sim-vehicle sim-side sim-rear)
 
 # shellcheck source=scripts/protocol-sets.sh
 . scripts/protocol-sets.sh

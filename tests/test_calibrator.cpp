@@ -151,6 +151,23 @@ TEST_CASE("Calibrator: scans paired with other scenes' images give a pose it doe
   CHECK_FALSE(result.ok());
 }
 
+TEST_CASE("Calibrator: without the coarse stage, a start 3 deg off is not reported success") {
+  // DPCM + PnP keep the pose their views were placed at (measured: 3.02 deg / 0.30 m from a
+  // start 3 deg / 0.3 m off, every per-scene pose agreeing), so the verdict rests on the edges.
+  const lcec::sim::StreetSequence& sequence = street_64();
+  lcec::Random random(11);
+  const lcec::Isometry3d start = lcec::perturbed_pose(sequence.T_camera_lidar, 3.0, 0.3, random);
+  lcec::CalibrationOptions options;
+  options.coarse = lcec::CoarseStage::none;
+  lcec::Calibrator<double> calibrator(sequence.camera, options);
+  for (std::size_t t = 0; t < 4; ++t) calibrator.add_scene(sequence.scenes[t].cloud, sequence.scenes[t].image, start);
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
+  MESSAGE(std::string(lcec::to_string(result.status)) << " (" << result.reason << "): " << error.rotation_deg << " deg / " << error.translation_m << " m");
+  CHECK(error.rotation_deg > 1.0);  // the premise: nothing moved it
+  CHECK(result.status == lcec::CalibrationStatus::unreliable);
+}
+
 TEST_CASE("Calibrator: a depth estimator turns the spatial pathway on") {
   const lcec::sim::StreetSequence& sequence = street_64();
   // The simulator's own depth maps, found by the image's pixels (the Calibrator keeps its own
@@ -262,6 +279,41 @@ TEST_CASE("Calibrator: a bad prior or working size names the field") {
   options = {};
   options.working_max_side = 10;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::Calibrator<double> bad(sequence.camera, options); }), "working_max_side"));
+  options = {};
+  options.working_max_pixels = 100;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::Calibrator<double> bad(sequence.camera, options); }), "working_max_pixels"));
+}
+
+TEST_CASE("working_size: within both limits, the aspect ratio kept, as large as they allow") {
+  lcec::CalibrationOptions options;  // 1280 px a side, 600000 px
+  const auto size_of = [&](int w, int h) { return lcec::working_size(w, h, options); };
+  // KITTI's 1242x375 is within both: unchanged.
+  CHECK(size_of(1242, 375).width == 1242);
+  CHECK(size_of(1242, 375).height == 375);
+  // A wide image is held by the side: 2484x750 -> 1280x386 (386.47 rounded).
+  CHECK(size_of(2484, 750).width == 1280);
+  CHECK(size_of(2484, 750).height == 386);
+  // 3:2 and 16:10 images are held by the area: 1920x1280 (2.46 Mpx) -> 949x632 at scale 0.494.
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{1920, 1280}, {1920, 1200}, {1440, 1080}, {4000, 3000}, {1281, 1281}, {640, 4000}}) {
+    CAPTURE(w);
+    CAPTURE(h);
+    const lcec::WorkingSize s = size_of(w, h);
+    CHECK(std::max(s.width, s.height) <= 1280);
+    CHECK(static_cast<long>(s.width) * s.height <= 600000);
+    // One scale for both sides, to within a pixel's rounding.
+    CHECK(std::abs(static_cast<double>(s.width) / w - static_cast<double>(s.height) / h) <= 1.0 / std::min(w, h));
+    // As large as the limits allow: one more pixel on each side breaks one of them.
+    CHECK((std::max(s.width, s.height) + 1 > 1280 || static_cast<long>(s.width + 1) * (s.height + 1) > 600000));
+  }
+  CHECK(size_of(1920, 1280).width == 949);
+  CHECK(size_of(1920, 1280).height == 632);
+  // 0 lifts a limit.
+  options.working_max_pixels = 0;
+  CHECK(size_of(1920, 1280).width == 1280);
+  CHECK(size_of(1920, 1280).height == 853);
+  options.working_max_side = 0;
+  CHECK(size_of(1920, 1280).width == 1920);
+  CHECK(size_of(1920, 1280).height == 1280);
 }
 
 TEST_CASE("Calibrator: images larger than the working resolution are calibrated at it") {

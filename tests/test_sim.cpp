@@ -279,8 +279,8 @@ TEST_CASE("LiDAR points project onto camera pixels of the same depth") {
   CHECK(agree >= 0.95 * in_image);
 }
 
-TEST_CASE("rigs: clouds in a vehicle frame and a sideways camera keep points and pixels consistent") {
-  for (const sim::Rig& rig : {sim::vehicle_frame_rig(), sim::side_camera_rig()}) {
+TEST_CASE("rigs: clouds in a vehicle frame, a sideways and a backward camera keep points and pixels consistent") {
+  for (const sim::Rig& rig : {sim::vehicle_frame_rig(), sim::side_camera_rig(), sim::rear_camera_rig()}) {
     CAPTURE(rig.name);
     sim::StreetOptions options = small_options();
     rig.apply(options);

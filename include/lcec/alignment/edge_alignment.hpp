@@ -141,7 +141,7 @@ struct EdgeAlignmentOptions {
 
   void validate() const {
     canny.validate();
-      lidar.validate();
+    lidar.validate();
     const auto positive = [](double v, const char* name) {
       if (!(v > 0) || !std::isfinite(v)) throw InvalidArgument(std::string("EdgeAlignmentOptions::") + name + " must be finite and > 0");
     };

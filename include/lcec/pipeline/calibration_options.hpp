@@ -4,6 +4,7 @@
 /// stage's own defaults (the paper's values where the paper gives them, measured values where
 /// the classical segmenter needs others; the stage headers say which).
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -44,10 +45,13 @@ struct CalibrationOptions {
   /// cloud's origin).
   std::optional<MountingPrior> prior;
   /// Image-side stages (segmentation, Canny, distance transforms, DPCM) run on images whose
-  /// longest side is at most this many pixels, with the intrinsics scaled exactly
-  /// (Camera::resized); 0 keeps the camera's resolution. The pixel thresholds of the stages
-  /// were measured on KITTI's 1242x375, so larger images are brought to that scale.
+  /// longest side is at most working_max_side pixels and whose area is at most
+  /// working_max_pixels, with the intrinsics scaled exactly (Camera::resized); 0 lifts a
+  /// limit. The pixel thresholds of the stages were measured on KITTI's 1242x375 (0.47 Mpx),
+  /// and the segmenter-bound stages take time in proportion to the area, so larger images are
+  /// brought to about that scale (working_size()).
   int working_max_side = 1280;
+  long working_max_pixels = 600000;
   DiscriminatorOptions discriminator{};
   CoarseStage coarse = CoarseStage::global_search;
   EdgeAlignmentOptions edges{};
@@ -74,6 +78,9 @@ struct CalibrationOptions {
     if (working_max_side != 0 && working_max_side < 64) {
       throw InvalidArgument("CalibrationOptions::working_max_side must be 0 (full resolution) or >= 64, got " + std::to_string(working_max_side));
     }
+    if (working_max_pixels != 0 && working_max_pixels < 64 * 64) {
+      throw InvalidArgument("CalibrationOptions::working_max_pixels must be 0 (no limit) or >= 4096, got " + std::to_string(working_max_pixels));
+    }
     discriminator.validate();
     edges.validate();
     matching.validate();
@@ -91,5 +98,32 @@ struct CalibrationOptions {
     if (num_threads < 0) throw InvalidArgument("CalibrationOptions::num_threads must be >= 0, got " + std::to_string(num_threads));
   }
 };
+
+/// The working resolution of a width x height camera under `options`' limits: the largest
+/// size of the same aspect ratio (each side rounded) with the longest side at most
+/// working_max_side and the area at most working_max_pixels; the camera's own size when it
+/// is within both.
+struct WorkingSize {
+  int width = 0, height = 0;
+};
+inline WorkingSize working_size(int width, int height, const CalibrationOptions& options) {
+  double scale = 1.0;
+  const int longest = std::max(width, height);
+  if (options.working_max_side > 0 && longest > options.working_max_side) {
+    scale = static_cast<double>(options.working_max_side) / static_cast<double>(longest);
+  }
+  const double area = static_cast<double>(width) * static_cast<double>(height);
+  if (options.working_max_pixels > 0 && area * scale * scale > static_cast<double>(options.working_max_pixels)) {
+    scale = std::sqrt(static_cast<double>(options.working_max_pixels) / area);
+  }
+  if (scale >= 1.0) return {width, height};
+  // Rounding may push the area a pixel row over the budget; floor the sides then.
+  const auto side = [&](int n) { return std::max(1, static_cast<int>(std::floor(n * scale + 0.5))); };
+  WorkingSize size{side(width), side(height)};
+  if (options.working_max_pixels > 0 && static_cast<double>(size.width) * size.height > static_cast<double>(options.working_max_pixels)) {
+    size = {std::max(1, static_cast<int>(std::floor(width * scale))), std::max(1, static_cast<int>(std::floor(height * scale)))};
+  }
+  return size;
+}
 
 }  // namespace lcec

@@ -177,17 +177,15 @@ class Calibrator {
     check_segmenter<Segmenter>();
     check_depth_estimator<DepthEstimator>();
     options_.validate();
-    const int longest = std::max(camera.width(), camera.height());
-    if (options_.working_max_side > 0 && longest > options_.working_max_side) {
-      const double scale = static_cast<double>(options_.working_max_side) / static_cast<double>(longest);
-      const int width = std::max(1, static_cast<int>(std::lround(camera.width() * scale)));
-      const int height = std::max(1, static_cast<int>(std::lround(camera.height() * scale)));
+    const WorkingSize working = working_size(camera.width(), camera.height(), options_);
+    if (working.width != camera.width() || working.height != camera.height()) {
       if constexpr (detail::has_resized<Camera>::value) {
-        working_camera_ = camera.resized(width, height);
+        working_camera_ = camera.resized(working.width, working.height);
       } else {
         throw InvalidArgument("Calibrator: the camera model has no resized(width, height), so its " + std::to_string(camera.width()) + "x" +
-                              std::to_string(camera.height()) + " images cannot be brought to CalibrationOptions::working_max_side = " +
-                              std::to_string(options_.working_max_side) + "; set working_max_side = 0");
+                              std::to_string(camera.height()) + " images cannot be brought to the working resolution " +
+                              std::to_string(working.width) + "x" + std::to_string(working.height) +
+                              "; set CalibrationOptions::working_max_side and working_max_pixels = 0");
       }
     }
   }
@@ -216,7 +214,7 @@ class Calibrator {
   std::size_t size() const noexcept { return scenes_.size(); }
   const CalibrationOptions& options() const noexcept { return options_; }
   const Camera& camera() const noexcept { return camera_; }
-  /// The camera of the image-side stages: camera() resized to CalibrationOptions::working_max_side.
+  /// The camera of the image-side stages: camera() resized to working_size() of the options.
   const Camera& working_camera() const noexcept { return working_camera_; }
 
   /// Runs every stage over the scenes added so far. Never throws for data it cannot
@@ -332,11 +330,13 @@ CalibrationResult<Scalar> detail::solve_calibration(const std::vector<Calibratio
   });
   result.timings.discriminator = detail::seconds_since(t_stage);
 
-  // 2. Coarse dense edge alignment over all scenes.
+  // 2. Coarse dense edge alignment over all scenes. The edge frames are prepared without it
+  // too when the quality report needs them: DPCM + PnP confirm the views they are matched at
+  // (from 3 deg off they end where they began), so only the edges can tell a wrong start.
   std::vector<EdgeFrame<Scalar>> frames;
   Isometry3<Scalar> T = result.T_start;
   EdgeAlignmentOptions edge_options = edge_options_for(result.prior, options.edges);
-  if (options.coarse != CoarseStage::none || options.edge_term_weight > 0) {
+  if (options.coarse != CoarseStage::none || options.edge_term_weight > 0 || options.quality.enabled) {
     t_stage = Clock::now();
     const Eigen::Matrix<Scalar, 3, 1> lidar_origin = result.prior.lidar_origin.template cast<Scalar>();
     edge_options.num_threads = threads;

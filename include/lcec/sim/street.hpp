@@ -890,4 +890,19 @@ inline Rig side_camera_rig() {
   return rig;
 }
 
+/// A camera looking backwards (yaw 180 deg), 1440x1080 with lens distortion, 1.1 m behind the
+/// LiDAR and 0.35 m below it, mounted 1.8 deg off its nominal pose; clouds in the LiDAR frame.
+inline Rig rear_camera_rig() {
+  Rig rig;
+  rig.name = "rear";
+  RadTanDistortion<double> distortion;
+  distortion.k1 = -0.1;
+  distortion.k2 = 0.02;
+  distortion.p1 = -2e-4;
+  rig.camera = PinholeCamerad(880, 880, 721.4, 538.9, 1440, 1080, distortion);
+  rig.T_camera_lidar = detail::camera_at(Eigen::Vector3d(-1.12, -0.03, -0.36), 180.0, detail::small_tilt(1.8, Eigen::Vector3d(0.6, -0.3, 0.7)));
+  rig.nominal_T_camera_cloud = detail::camera_at(Eigen::Vector3d(-1.1, 0.0, -0.35), 180.0);
+  return rig;
+}
+
 }  // namespace lcec::sim
