@@ -192,7 +192,7 @@ TEST_CASE("align_edges recovers the truth from 10 deg / 1 m") {
                    << " m; cost " << result.cost);
   CHECK(start_error.geodesic_deg == doctest::Approx(10.0).epsilon(1e-6));
   CHECK(start_error.translation_m == doctest::Approx(1.0).epsilon(1e-6));
-  CHECK(result.hypotheses.size() <= 41);  // the start and 10 rotations x 4 centres
+  CHECK(result.hypotheses.size() <= 81);  // the start and 2 x 10 rotations (tau 10 and 20) x 4 centres
   // The brief asked for 0.05 deg / 1 cm; measured (edge_alignment.hpp defaults of this
   // commit, Release, GCC): 0.109 deg / 2.03 cm. That is the floor of the objective here, not
   // a search failure: refining from the truth itself ends 0.048 deg / 1.5 cm away (mostly
@@ -204,6 +204,25 @@ TEST_CASE("align_edges recovers the truth from 10 deg / 1 m") {
   CHECK(error.translation_m < 0.03);
   // The result is the lowest-cost hypothesis.
   for (const auto& h : result.hypotheses) CHECK(h.cost >= result.cost);
+}
+
+TEST_CASE("align_edges: the wide-tau rotations add hypotheses to the first set's and the result is no worse") {
+  lcec::EdgeAlignmentOptions options = scene_options();
+  options.rotation_wide_tau_px = 0;
+  const auto narrow = lcec::align_edges(global_frames(), camera(), global_start(), options);
+  const auto& both = global_result_one_thread();
+  REQUIRE(narrow.ok());
+  REQUIRE(both.ok());
+  // The start, then the tau-10 set's hypotheses in the same order, then the tau-20 set's.
+  REQUIRE(both.hypotheses.size() > narrow.hypotheses.size());
+  for (std::size_t k = 0; k < narrow.hypotheses.size(); ++k) {
+    CAPTURE(k);
+    CHECK(both.hypotheses[k].T_start.matrix() == narrow.hypotheses[k].T_start.matrix());
+    CHECK(both.hypotheses[k].cost == narrow.hypotheses[k].cost);
+  }
+  CHECK(both.cost <= narrow.cost);
+  options.rotation_wide_tau_px = -1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "rotation_wide_tau_px"));
 }
 
 TEST_CASE("local edge alignment converges from 1 deg / 10 cm") {

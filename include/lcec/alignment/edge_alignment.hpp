@@ -104,6 +104,14 @@ struct EdgeAlignmentOptions {
   int far_min_points = 100;
   int keep_rotations = 10;
   double rotation_separation_deg = 1.5;
+  /// When > 0, the grid is scored again at this wider tau and its best keep_rotations
+  /// (distinct from the first ones) are kept too. The grid is scored at the start's camera
+  /// centre: with it 1 m off, tau 10 ranks rotations that trade yaw for the centre's error
+  /// first, and tau 20 forgives the near points' misfit. Alone, tau 20 moved KITTI raw frames
+  /// 0:5 from 10 deg / 1 m starts to a worse minimum (median 0.247 deg / 0.041 m against 0.116
+  /// / 0.027); as a second set it kept those medians and took the rear rig from 10 deg / 1 m
+  /// starts from 7/10 to 9/10 (the tenth fails from the truth too).
+  double rotation_wide_tau_px = 20.0;
 
   // (2) camera-centre grid per kept rotation
   double translation_range_m = 1.0;
@@ -162,7 +170,8 @@ struct EdgeAlignmentOptions {
     positive(centre_box_m, "centre_box_m");
     positive(selection_tau_px, "selection_tau_px");
     non_negative(view_heading_step_deg, "view_heading_step_deg");
-    for (const double tau : {rotation_tau_px, translation_tau_px, selection_tau_px}) {
+    non_negative(rotation_wide_tau_px, "rotation_wide_tau_px");
+    for (const double tau : {rotation_tau_px, rotation_wide_tau_px, translation_tau_px, selection_tau_px}) {
       if (tau > detail::kNeutralMaxPx) {
         throw InvalidArgument("EdgeAlignmentOptions: a tau above " + std::to_string(detail::kNeutralMaxPx) + " px (the neutral value's range)");
       }
@@ -654,26 +663,33 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         }
       }
     }
-    std::vector<double> rotation_cost(rotations.size());
-    detail::parallel_for(rotations.size(), options.num_threads, [&](std::size_t k) {
-      rotation_cost[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(rotations[k], centre_start), options.rotation_level,
-                                           options.rotation_tau_px, 1, far.empty() ? nullptr : &far);
-    });
-    std::vector<std::size_t> order(rotations.size());
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rotation_cost[a] < rotation_cost[b]; });
     std::vector<Mat3> kept;
-    for (const std::size_t k : order) {
-      bool distinct = true;
-      for (const Mat3& R : kept) {
-        if (detail::rotation_angle_deg(R.template cast<double>(), rotations[k].template cast<double>()) <= options.rotation_separation_deg) {
-          distinct = false;
-          break;
+    // Scores the grid at `tau` and keeps its best keep_rotations rotations distinct from each
+    // other and from those kept before.
+    const auto keep_best_at = [&](double tau) {
+      std::vector<double> rotation_cost(rotations.size());
+      detail::parallel_for(rotations.size(), options.num_threads, [&](std::size_t k) {
+        rotation_cost[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(rotations[k], centre_start), options.rotation_level,
+                                             tau, 1, far.empty() ? nullptr : &far);
+      });
+      std::vector<std::size_t> order(rotations.size());
+      for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rotation_cost[a] < rotation_cost[b]; });
+      const std::size_t limit = kept.size() + static_cast<std::size_t>(options.keep_rotations);
+      for (const std::size_t k : order) {
+        bool distinct = true;
+        for (const Mat3& R : kept) {
+          if (detail::rotation_angle_deg(R.template cast<double>(), rotations[k].template cast<double>()) <= options.rotation_separation_deg) {
+            distinct = false;
+            break;
+          }
         }
+        if (distinct) kept.push_back(rotations[k]);
+        if (kept.size() == limit) break;
       }
-      if (distinct) kept.push_back(rotations[k]);
-      if (static_cast<int>(kept.size()) == options.keep_rotations) break;
-    }
+    };
+    keep_best_at(options.rotation_tau_px);
+    if (options.rotation_wide_tau_px > 0) keep_best_at(options.rotation_wide_tau_px);
 
     // (2) Camera-centre grid per kept rotation.
     const std::vector<double> offsets = detail::grid_steps(options.translation_range_m, options.translation_step_m);
