@@ -192,7 +192,7 @@ TEST_CASE("align_edges recovers the truth from 10 deg / 1 m") {
                    << " m; cost " << result.cost);
   CHECK(start_error.geodesic_deg == doctest::Approx(10.0).epsilon(1e-6));
   CHECK(start_error.translation_m == doctest::Approx(1.0).epsilon(1e-6));
-  CHECK(result.hypotheses.size() <= 81);  // the start and 2 x 10 rotations (tau 10 and 20) x 4 centres
+  CHECK(result.hypotheses.size() <= 53);  // the start and 10 + 3 rotations (tau 10 and 20) x 4 centres
   // The brief asked for 0.05 deg / 1 cm; measured (edge_alignment.hpp defaults of this
   // commit, Release, GCC): 0.109 deg / 2.03 cm. That is the floor of the objective here, not
   // a search failure: refining from the truth itself ends 0.048 deg / 1.5 cm away (mostly
@@ -223,6 +223,9 @@ TEST_CASE("align_edges: the wide-tau rotations add hypotheses to the first set's
   CHECK(both.cost <= narrow.cost);
   options.rotation_wide_tau_px = -1;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "rotation_wide_tau_px"));
+  options.rotation_wide_tau_px = 20;
+  options.rotation_wide_keep = -1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "rotation_wide_keep"));
 }
 
 TEST_CASE("local edge alignment converges from 1 deg / 10 cm") {

@@ -104,14 +104,16 @@ struct EdgeAlignmentOptions {
   int far_min_points = 100;
   int keep_rotations = 10;
   double rotation_separation_deg = 1.5;
-  /// When > 0, the grid is scored again at this wider tau and its best keep_rotations
-  /// (distinct from the first ones) are kept too. The grid is scored at the start's camera
-  /// centre: with it 1 m off, tau 10 ranks rotations that trade yaw for the centre's error
-  /// first, and tau 20 forgives the near points' misfit. Alone, tau 20 moved KITTI raw frames
-  /// 0:5 from 10 deg / 1 m starts to a worse minimum (median 0.247 deg / 0.041 m against 0.116
-  /// / 0.027); as a second set it kept those medians and took the rear rig from 10 deg / 1 m
-  /// starts from 7/10 to 9/10 (the tenth fails from the truth too).
+  /// When > 0, the grid is scored again at this wider tau and its best rotation_wide_keep
+  /// rotations (distinct from the first ones) are kept too. The grid is scored at the start's
+  /// camera centre: with it 1 m off, tau 10 ranks rotations that trade yaw for the centre's
+  /// error first, and tau 20 forgives the near points' misfit. Alone, tau 20 moved KITTI raw
+  /// frames 0:5 from 10 deg / 1 m starts to a worse minimum (median 0.247 deg / 0.041 m against
+  /// 0.116 / 0.027); as a second set it kept those medians and took the rear rig from 10 deg /
+  /// 1 m starts from 7/10 to 9/10 (the tenth fails from the truth too). 3 rotations did that
+  /// as well as 10, for +10-20 % of the coarse stage's time instead of +60-80 %.
   double rotation_wide_tau_px = 20.0;
+  int rotation_wide_keep = 3;
 
   // (2) camera-centre grid per kept rotation
   double translation_range_m = 1.0;
@@ -183,6 +185,7 @@ struct EdgeAlignmentOptions {
     }
     if (keep_rotations < 1) throw InvalidArgument("EdgeAlignmentOptions::keep_rotations must be >= 1");
     if (keep_per_rotation < 1) throw InvalidArgument("EdgeAlignmentOptions::keep_per_rotation must be >= 1");
+    if (rotation_wide_keep < 0) throw InvalidArgument("EdgeAlignmentOptions::rotation_wide_keep must be >= 0");
     if (far_min_points < 1) throw InvalidArgument("EdgeAlignmentOptions::far_min_points must be >= 1");
     if (iterations_per_tau < 0) throw InvalidArgument("EdgeAlignmentOptions::iterations_per_tau must be >= 0");
     if (tau_schedule_px.empty()) throw InvalidArgument("EdgeAlignmentOptions::tau_schedule_px must not be empty");
@@ -664,9 +667,9 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
       }
     }
     std::vector<Mat3> kept;
-    // Scores the grid at `tau` and keeps its best keep_rotations rotations distinct from each
-    // other and from those kept before.
-    const auto keep_best_at = [&](double tau) {
+    // Scores the grid at `tau` and keeps its best `count` rotations distinct from each other
+    // and from those kept before.
+    const auto keep_best_at = [&](double tau, int count) {
       std::vector<double> rotation_cost(rotations.size());
       detail::parallel_for(rotations.size(), options.num_threads, [&](std::size_t k) {
         rotation_cost[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(rotations[k], centre_start), options.rotation_level,
@@ -675,7 +678,7 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
       std::vector<std::size_t> order(rotations.size());
       for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
       std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rotation_cost[a] < rotation_cost[b]; });
-      const std::size_t limit = kept.size() + static_cast<std::size_t>(options.keep_rotations);
+      const std::size_t limit = kept.size() + static_cast<std::size_t>(count);
       for (const std::size_t k : order) {
         bool distinct = true;
         for (const Mat3& R : kept) {
@@ -688,8 +691,8 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         if (kept.size() == limit) break;
       }
     };
-    keep_best_at(options.rotation_tau_px);
-    if (options.rotation_wide_tau_px > 0) keep_best_at(options.rotation_wide_tau_px);
+    keep_best_at(options.rotation_tau_px, options.keep_rotations);
+    if (options.rotation_wide_tau_px > 0) keep_best_at(options.rotation_wide_tau_px, options.rotation_wide_keep);
 
     // (2) Camera-centre grid per kept rotation.
     const std::vector<double> offsets = detail::grid_steps(options.translation_range_m, options.translation_step_m);
