@@ -4,6 +4,8 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -196,6 +198,125 @@ TEST_CASE("assess_quality: the intrinsics check flags a focal length 5 % off, wh
     INFO(report.reason);
     CHECK(report.verdict == lcec::Verdict::reliable);
     CHECK(std::isnan(report.focal_contrast));
+  }
+}
+
+TEST_CASE("offset_from_tangent: a small left perturbation moves pose_offset by the matrix times delta") {
+  const lcec::Isometry3d T = lcec::sim::default_T_camera_lidar();
+  const lcec::detail::Matrix6d M = lcec::detail::offset_from_tangent(T);
+  Eigen::Matrix<double, 6, 1> delta;
+  delta << 2e-5, -1e-5, 3e-5, 1e-5, 2e-5, -3e-5;
+  const lcec::PoseOffset offset = lcec::pose_offset(lcec::perturb_left<double>(T, delta), T);
+  Eigen::Matrix<double, 6, 1> measured;
+  measured << offset.rotation_deg, offset.centre_m;
+  // Second-order terms are ~|delta|^2 ~ 1e-9 of the 1e-3 deg / 1e-5 m offsets.
+  CHECK((measured - M * delta).norm() < 1e-8);
+}
+
+namespace {
+
+using Matrix6d = lcec::detail::Matrix6d;
+
+Matrix6d normal_matrix(lcec::Random& random) {
+  Matrix6d A;
+  for (int i = 0; i < 36; ++i) A(i) = random.normal();
+  return A;
+}
+
+lcec::PoseOffset offset_of(const Eigen::Matrix<double, 6, 1>& d) {
+  lcec::PoseOffset offset;
+  offset.rotation_deg = d.head<3>();
+  offset.centre_m = d.tail<3>();
+  return offset;
+}
+
+}  // namespace
+
+TEST_CASE("information_weighted_error: equal information gives standard_error, a scene weak on an axis does not inflate it") {
+  lcec::Random random(3);
+  std::vector<lcec::PoseOffset> offsets;
+  for (int t = 0; t < 5; ++t) {
+    Eigen::Matrix<double, 6, 1> d;
+    for (int i = 0; i < 6; ++i) d(i) = 0.1 * random.normal();
+    offsets.push_back(offset_of(d));
+  }
+  const Matrix6d A = normal_matrix(random);
+  const Matrix6d shared = A * A.transpose() + Matrix6d::Identity();
+  int weighted_count = 0, plain_count = 0;
+  const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(5, shared), weighted_count);
+  const auto [plain_rotation, plain_centre] = lcec::detail::standard_error(offsets, plain_count);
+  CHECK(weighted_count == 5);
+  CHECK(plain_count == 5);
+  CHECK((rotation - plain_rotation).norm() < 1e-12);
+  CHECK((centre - plain_centre).norm() < 1e-12);
+
+  // A sixth scene 3 deg off about camera x that carries almost no information about that axis.
+  Eigen::Matrix<double, 6, 1> far = Eigen::Matrix<double, 6, 1>::Zero();
+  far(0) = 3.0;
+  offsets.push_back(offset_of(far));
+  std::vector<Matrix6d> information(6, Matrix6d::Identity());
+  information[5](0, 0) = 1e-4;
+  const auto [with_weak, centre_weak] = lcec::detail::information_weighted_error(offsets, information, weighted_count);
+  const auto [plain_with_far, centre_far] = lcec::detail::standard_error(offsets, plain_count);
+  CHECK(plain_with_far(0) > 0.5);
+  CHECK(with_weak(0) < 0.1);
+  // The same scene with full information about the axis counts as much as the others.
+  information[5](0, 0) = 1.0;
+  const auto [with_strong, centre_strong] = lcec::detail::information_weighted_error(offsets, information, weighted_count);
+  CHECK(with_strong(0) == doctest::Approx(plain_with_far(0)).epsilon(1e-12));
+  // Non-finite offsets or information are skipped; singular total information gives NaN.
+  offsets.push_back(lcec::PoseOffset{});
+  information.push_back(Matrix6d::Identity());
+  lcec::detail::information_weighted_error(offsets, information, weighted_count);
+  CHECK(weighted_count == 6);
+  const auto [singular, centre_singular] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(7, Matrix6d::Zero()), weighted_count);
+  CHECK_FALSE(singular.allFinite());
+}
+
+TEST_CASE("information_weighted_error: over trials, its variance matches the spread of the information-weighted mean") {
+  // Scenes whose estimates scatter with covariance H_t^-1: the joint (information-weighted)
+  // mean then has covariance (sum H_t)^-1, and the sandwich's expected value is exactly that.
+  constexpr int kScenes = 12, kTrials = 3000;
+  lcec::Random random(11);
+  std::vector<Matrix6d> information, scatter;
+  for (int t = 0; t < kScenes; ++t) {
+    // Precision differing by scene and by axis, with couplings: eigenvalues 0.05 to 50.
+    const Matrix6d Q = Eigen::HouseholderQR<Matrix6d>(normal_matrix(random)).householderQ();
+    Eigen::Matrix<double, 6, 1> eigen;
+    for (int i = 0; i < 6; ++i) eigen(i) = std::pow(10.0, 3.0 * random.uniform() - 1.3);
+    information.push_back(Q * eigen.asDiagonal() * Q.transpose());
+    scatter.push_back(Q * eigen.cwiseInverse().cwiseSqrt().asDiagonal());  // L with L L^T = H^-1
+  }
+  Matrix6d total = Matrix6d::Zero();
+  for (const Matrix6d& H : information) total += H;
+  const Eigen::Matrix<double, 6, 1> expected = total.inverse().diagonal();
+  Eigen::Matrix<double, 6, 1> mean_sandwich = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> spread = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int trial = 0; trial < kTrials; ++trial) {
+    std::vector<lcec::PoseOffset> offsets;
+    Eigen::Matrix<double, 6, 1> weighted_sum = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int t = 0; t < kScenes; ++t) {
+      Eigen::Matrix<double, 6, 1> z;
+      for (int i = 0; i < 6; ++i) z(i) = random.normal();
+      const Eigen::Matrix<double, 6, 1> d = scatter[static_cast<std::size_t>(t)] * z;
+      weighted_sum += information[static_cast<std::size_t>(t)] * d;
+      offsets.push_back(offset_of(d));
+    }
+    const Eigen::Matrix<double, 6, 1> joint = total.inverse() * weighted_sum;
+    spread += joint.cwiseAbs2();
+    int count = 0;
+    const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, information, count);
+    Eigen::Matrix<double, 6, 1> sigma;
+    sigma << rotation, centre;
+    mean_sandwich += sigma.cwiseAbs2();
+  }
+  spread /= kTrials;
+  mean_sandwich /= kTrials;
+  for (int i = 0; i < 6; ++i) {
+    INFO("axis " << i);
+    // Monte Carlo error of a variance from 3000 draws is about 2.6 %; 10 % is a clear margin.
+    CHECK(spread(i) == doctest::Approx(expected(i)).epsilon(0.1));
+    CHECK(mean_sandwich(i) == doctest::Approx(expected(i)).epsilon(0.1));
   }
 }
 

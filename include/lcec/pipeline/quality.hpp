@@ -10,6 +10,7 @@
 /// focal lengths scaled a little either way whether the intrinsics fit (a wrong focal length
 /// biases every scene alike, which no spread shows).
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
@@ -123,9 +124,11 @@ struct QualityOptions {
 struct QualityReport {
   Verdict verdict = Verdict::not_enough_evidence;
   std::string reason;
-  /// Per-axis 1-sigma of the result (axes of PoseOffset): the root-mean-square offset of the
-  /// per-scene estimates from the result over sqrt(scenes), per kind of estimate, the larger
-  /// of the two kinds, with the floor in quadrature. NaN without evidence.
+  /// Per-axis 1-sigma of the result (axes of PoseOffset), per kind of estimate, the larger
+  /// of the two kinds, with the floor in quadrature. NaN without evidence. PnP: the
+  /// root-mean-square offset of the per-scene poses over sqrt(scenes). Edges: the same spread
+  /// with each scene weighted by the information its edges carry at the result (see
+  /// detail::information_weighted_error).
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d sigma_centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   /// The independent estimates: per scene, its PnP pose and its own edge alignment (NaN
@@ -158,6 +161,63 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vec
   return {(rotation / n).cwiseSqrt() / std::sqrt(n), (centre / n).cwiseSqrt() / std::sqrt(n)};
 }
 
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+/// The standard error of the joint result from per-scene estimates whose precision differs by
+/// scene and by axis: with d_t scene t's offset and H_t the Gauss-Newton information of its
+/// edge residuals at the result (both in PoseOffset's axes), the covariance
+/// H^-1 (sum_t H_t d_t d_t^T H_t) H^-1, H = sum_t H_t (a sandwich over scenes). A scene that
+/// pins an axis (or a coupled pair, such as a sideways camera's tilt and height) only weakly
+/// wanders along it alone without moving the joint result, and counts as little as it
+/// constrains it. With equal H_t this is standard_error's RMS over sqrt(count). NaN when the
+/// summed information is singular.
+inline std::pair<Eigen::Vector3d, Eigen::Vector3d> information_weighted_error(const std::vector<PoseOffset>& offsets, const std::vector<Matrix6d>& information,
+                                                                               int& count) {
+  Matrix6d H = Matrix6d::Zero(), meat = Matrix6d::Zero();
+  count = 0;
+  for (std::size_t t = 0; t < offsets.size(); ++t) {
+    if (!offsets[t].finite() || !all_finite(information[t])) continue;
+    Eigen::Matrix<double, 6, 1> d;
+    d << offsets[t].rotation_deg, offsets[t].centre_m;
+    const Eigen::Matrix<double, 6, 1> score = information[t] * d;
+    H += information[t];
+    meat += score * score.transpose();
+    ++count;
+  }
+  const Eigen::Vector3d none = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (count == 0) return {none, none};
+  const Eigen::LDLT<Matrix6d> solver(H);
+  if (solver.info() != Eigen::Success || !(solver.vectorD().minCoeff() > 1e-12 * solver.vectorD().maxCoeff())) return {none, none};
+  const Matrix6d H_inverse = solver.solve(Matrix6d::Identity());
+  const Eigen::Matrix<double, 6, 1> variance = (H_inverse * meat * H_inverse).diagonal().cwiseMax(0.0);
+  return {variance.head<3>().cwiseSqrt(), variance.tail<3>().cwiseSqrt()};
+}
+
+/// d(PoseOffset) / d(delta) at delta = 0 for perturb_left(T, delta): the rotation moves by
+/// omega (in degrees) and the camera centre by -R^T v, delta = [omega, v].
+template <class Scalar>
+Matrix6d offset_from_tangent(const Isometry3<Scalar>& T) {
+  Matrix6d M = Matrix6d::Zero();
+  M.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (180.0 / 3.14159265358979323846);
+  M.bottomRightCorner<3, 3>() = -T.linear().template cast<double>().transpose();
+  return M;
+}
+
+/// Gauss-Newton information of `frames`' edge residuals (truncated at tau) at T, in
+/// PoseOffset's axes (rotation in degrees, camera centre in metres).
+template <class Scalar, class Camera>
+Matrix6d edge_information(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T, double tau_px) {
+  Matrix6d JtJ = Matrix6d::Zero();
+  Eigen::Matrix<double, 6, 1> JtWr = Eigen::Matrix<double, 6, 1>::Zero();
+  double cost = 0;
+  int count = 0;
+  EdgeAlignmentTerm<Scalar, Camera>(frames, camera, tau_px).accumulate(T.template cast<double>(), JtJ, JtWr, cost, count);
+  Matrix6d tangent_from_offset = Matrix6d::Zero();  // the inverse of offset_from_tangent(T)
+  tangent_from_offset.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (3.14159265358979323846 / 180.0);
+  tangent_from_offset.bottomRightCorner<3, 3>() = -T.linear().template cast<double>();
+  return tangent_from_offset.transpose() * JtJ * tangent_from_offset;
+}
+
 }  // namespace detail
 
 /// Judges T (the joint result) against the independent estimates: `scene_pnp[t]` is scene
@@ -178,6 +238,7 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   local.global_search = false;
   local.tau_schedule_px = options.edge_tau_schedule_px;
   const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
+  std::vector<detail::Matrix6d> scene_information;
   if (!frames.empty()) {
     // The camera's own focal lengths, then scaled by 1 - probe and 1 + probe (when it can be).
     const int variants = has_focal_scale_v<Camera> ? 3 : 1;
@@ -199,14 +260,17 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
     std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
     for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
     report.scene_edges.resize(frames.size());
+    scene_information.assign(frames.size(), detail::Matrix6d::Constant(std::numeric_limits<double>::quiet_NaN()));
     detail::parallel_for(frames.size(), num_threads, [&](std::size_t t) {
-      if (singles[t].front().size() >= 6) report.scene_edges[t] = pose_offset(refine_edge_alignment(singles[t], camera, T, anchor, local), T);
+      if (singles[t].front().size() < 6) return;
+      report.scene_edges[t] = pose_offset(refine_edge_alignment(singles[t], camera, T, anchor, local), T);
+      scene_information[t] = detail::edge_information(singles[t], camera, T, local.tau_schedule_px.back());
     });
   }
 
   int pnp_count = 0, edge_count = 0;
   const auto [pnp_rotation, pnp_centre] = detail::standard_error(report.scene_pnp, pnp_count);
-  const auto [edge_rotation, edge_centre] = detail::standard_error(report.scene_edges, edge_count);
+  const auto [edge_rotation, edge_centre] = detail::information_weighted_error(report.scene_edges, scene_information, edge_count);
   report.independent_estimates = pnp_count;
   if (pnp_count < options.min_independent_estimates) {
     report.reason = std::to_string(pnp_count) + " scene(s) gave their own PnP pose; a verdict needs " + std::to_string(options.min_independent_estimates) +
