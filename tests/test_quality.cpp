@@ -273,6 +273,36 @@ TEST_CASE("information_weighted_error: equal information gives standard_error, a
   CHECK_FALSE(singular.allFinite());
 }
 
+TEST_CASE("weighted_offsets, centred: equal information gives the plain mean and the scatter of the mean about it") {
+  lcec::Random random(5);
+  std::vector<lcec::PoseOffset> offsets;
+  constexpr int kCount = 7;
+  for (int t = 0; t < kCount; ++t) {
+    Eigen::Matrix<double, 6, 1> d;
+    for (int i = 0; i < 6; ++i) d(i) = 0.2 + 0.1 * random.normal();
+    offsets.push_back(offset_of(d));
+  }
+  const Matrix6d A = normal_matrix(random);
+  const lcec::detail::WeightedOffsets weighted =
+      lcec::detail::weighted_offsets(offsets, std::vector<Matrix6d>(kCount, A * A.transpose() + Matrix6d::Identity()), true);
+  REQUIRE(weighted.ok);
+  CHECK(weighted.count == kCount);
+  // Brute force: the plain mean, and sum (d - mean)(d - mean)^T / (k (k - 1)).
+  Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
+  for (const lcec::PoseOffset& o : offsets) mean += (Eigen::Matrix<double, 6, 1>() << o.rotation_deg, o.centre_m).finished();
+  mean /= kCount;
+  Matrix6d scatter = Matrix6d::Zero();
+  for (const lcec::PoseOffset& o : offsets) {
+    const Eigen::Matrix<double, 6, 1> e = (Eigen::Matrix<double, 6, 1>() << o.rotation_deg, o.centre_m).finished() - mean;
+    scatter += e * e.transpose();
+  }
+  scatter /= kCount * (kCount - 1.0);
+  CHECK((weighted.mean - mean).norm() < 1e-12);
+  CHECK((weighted.covariance - scatter).norm() < 1e-12);
+  // One estimate is not enough to centre on.
+  CHECK_FALSE(lcec::detail::weighted_offsets({offsets[0]}, {Matrix6d::Identity()}, true).ok);
+}
+
 TEST_CASE("information_weighted_error: over trials, its variance matches the spread of the information-weighted mean") {
   // Scenes whose estimates scatter with covariance H_t^-1: the joint (information-weighted)
   // mean then has covariance (sum H_t)^-1, and the sandwich's expected value is exactly that.

@@ -6,7 +6,10 @@
 /// evidence. A calibrated rig's frames scatter about zero (each frame's edge minimum has its
 /// own bias); a drifted one's point back towards the truth, consistently. The decision is a
 /// test on the mean offset over the last `window` frames: it must be both large (the practical
-/// thresholds) and significant against the frames' own scatter (z standard errors).
+/// thresholds) and significant against the frames' own scatter (z standard errors). The mean
+/// weights each frame by the information its edges carry at its own alignment
+/// (detail::weighted_offsets), so that a frame that pins an axis only weakly adds little
+/// along it.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -94,7 +97,7 @@ struct MonitorReport {
   std::string note;            ///< why it did not
   PoseOffset offset;           ///< where the frame's edges put the extrinsic, from the current one
   int frames_in_window = 0;    ///< usable frames the decision rests on
-  PoseOffset window_mean;      ///< their mean offset
+  PoseOffset window_mean;      ///< their information-weighted mean offset
   MonitorDecision decision = MonitorDecision::not_enough_evidence;
   std::string reason;
 };
@@ -121,6 +124,7 @@ class MiscalibrationMonitor {
     T_ = T_camera_lidar;
     view_ = levelled_edge_view(T_, options_.edges.view_heading_step_deg, Eigen::Matrix<Scalar, 3, 1>(options_.lidar_origin.template cast<Scalar>()));
     window_.clear();
+    information_.clear();
   }
   const Isometry3<Scalar>& extrinsic() const noexcept { return T_; }
 
@@ -149,12 +153,20 @@ class MiscalibrationMonitor {
     } else {
       std::vector<EdgeFrame<Scalar>> one;
       one.push_back(std::move(frame));
-      report.offset = pose_offset(refine_edge_alignment(one, camera_, T_, detail::camera_centre(T_), options_.edges), T_);
-      report.used = report.offset.finite();
+      const Isometry3<Scalar> aligned = refine_edge_alignment(one, camera_, T_, detail::camera_centre(T_), options_.edges);
+      report.offset = pose_offset(aligned, T_);
+      const detail::Matrix6d information = detail::edge_information(one, camera_, aligned, options_.edges.tau_schedule_px.back());
+      report.used = report.offset.finite() && all_finite(information);
       if (!report.used) report.note = "the frame's alignment is not finite";
+      if (report.used) {
+        window_.push_back(report.offset);
+        information_.push_back(information);
+      }
     }
-    if (report.used) window_.push_back(report.offset);
-    while (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
+    while (static_cast<int>(window_.size()) > options_.window) {
+      window_.pop_front();
+      information_.pop_front();
+    }
     decide(report);
     return report;
   }
@@ -179,20 +191,17 @@ class MiscalibrationMonitor {
       report.reason = std::to_string(k) + " usable frame(s) in the window, a decision needs " + std::to_string(options_.min_frames);
       return;
     }
-    Eigen::Vector3d mean_r = Eigen::Vector3d::Zero(), mean_c = Eigen::Vector3d::Zero();
-    for (const PoseOffset& o : window_) {
-      mean_r += o.rotation_deg;
-      mean_c += o.centre_m;
+    const detail::WeightedOffsets weighted = detail::weighted_offsets({window_.begin(), window_.end()}, {information_.begin(), information_.end()}, true);
+    if (!weighted.ok) {
+      report.decision = MonitorDecision::not_enough_evidence;
+      report.reason = "the window's frames do not pin every axis together (singular information)";
+      return;
     }
-    mean_r /= k;
-    mean_c /= k;
-    double var_r = 0, var_c = 0;  // of the offsets' projections on the mean's direction
+    const Eigen::Vector3d mean_r = weighted.mean.head<3>(), mean_c = weighted.mean.tail<3>();
+    // Standard errors of the mean along its own direction.
     const Eigen::Vector3d dir_r = mean_r.normalized(), dir_c = mean_c.normalized();
-    for (const PoseOffset& o : window_) {
-      var_r += std::pow(dir_r.dot(o.rotation_deg - mean_r), 2);
-      var_c += std::pow(dir_c.dot(o.centre_m - mean_c), 2);
-    }
-    const double se_r = std::sqrt(var_r / (k - 1) / k), se_c = std::sqrt(var_c / (k - 1) / k);
+    const double se_r = std::sqrt(std::max(0.0, dir_r.dot(weighted.covariance.topLeftCorner<3, 3>() * dir_r)));
+    const double se_c = std::sqrt(std::max(0.0, dir_c.dot(weighted.covariance.bottomRightCorner<3, 3>() * dir_c)));
     report.window_mean.rotation_deg = mean_r;
     report.window_mean.centre_m = mean_c;
     const bool rotation = mean_r.norm() > options_.drift_rotation_deg && mean_r.norm() > options_.z * se_r;
@@ -207,6 +216,7 @@ class MiscalibrationMonitor {
   Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
   Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
   std::deque<PoseOffset> window_;
+  std::deque<detail::Matrix6d> information_;  // per frame in the window, at its alignment
   Renderer<Scalar> renderer_;  // the LiDAR edge view's buffers, reused frame to frame
 };
 

@@ -2,7 +2,8 @@
 /// \file
 /// The truth-free verdict on a calibration (issue 13): independent estimates of the same
 /// extrinsic — one multi-view PnP per scene (DPCM's correspondences, Eq. 7) and one dense
-/// edge alignment per scene — are compared with the joint result. Their spread about it gives
+/// edge alignment per scene — are compared with the joint result. Their spread about it (each
+/// edge estimate weighted by the information its scene carries, per axis) gives
 /// a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
 /// cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
 /// outliers nor the edge objective's bias); the joint edge alignment restarted from the
@@ -127,7 +128,7 @@ struct QualityReport {
   /// Per-axis 1-sigma of the result (axes of PoseOffset), per kind of estimate, the larger
   /// of the two kinds, with the floor in quadrature. NaN without evidence. PnP: the
   /// root-mean-square offset of the per-scene poses over sqrt(scenes). Edges: the same spread
-  /// with each scene weighted by the information its edges carry at the result (see
+  /// with each scene weighted by the information its edges carry at its own alignment (see
   /// detail::information_weighted_error).
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d sigma_centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -162,34 +163,70 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vec
 }
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-/// The standard error of the joint result from per-scene estimates whose precision differs by
-/// scene and by axis: with d_t scene t's offset and H_t the Gauss-Newton information of its
-/// edge residuals at the result (both in PoseOffset's axes), the covariance
-/// H^-1 (sum_t H_t d_t d_t^T H_t) H^-1, H = sum_t H_t (a sandwich over scenes). A scene that
-/// pins an axis (or a coupled pair, such as a sideways camera's tilt and height) only weakly
-/// wanders along it alone without moving the joint result, and counts as little as it
-/// constrains it. With equal H_t this is standard_error's RMS over sqrt(count). NaN when the
-/// summed information is singular.
+/// The information-weighted mean of offsets d_t whose precision differs by estimate and by
+/// axis, m = H^-1 sum_t H_t d_t with H = sum_t H_t (H_t: the Gauss-Newton information of
+/// estimate t, in PoseOffset's axes), and the covariance of the reference the offsets are
+/// taken from, H^-1 (sum_t H_t e_t e_t^T H_t) H^-1 (a sandwich over estimates). An estimate
+/// that pins an axis (or a coupled pair, such as a sideways camera's tilt and height) only
+/// weakly wanders along it alone without moving the joint result, and counts as little as it
+/// constrains it. `centred`: e_t = d_t - m and the covariance scaled by k / (k - 1) (the
+/// spread about the estimates' own mean); otherwise e_t = d_t (about the reference itself,
+/// which includes its disagreement with them). With equal H_t the mean is the plain mean and
+/// the variances are the RMS of e_t over sqrt(k). Estimates with a non-finite offset or
+/// information are skipped; `count` is how many were used.
+struct WeightedOffsets {
+  bool ok = false;  ///< false: no estimate, or singular summed information
+  int count = 0;
+  Vector6d mean = Vector6d::Zero();
+  Matrix6d covariance = Matrix6d::Zero();
+};
+
+inline WeightedOffsets weighted_offsets(const std::vector<PoseOffset>& offsets, const std::vector<Matrix6d>& information, bool centred) {
+  WeightedOffsets result;
+  Matrix6d H = Matrix6d::Zero();
+  Vector6d sum = Vector6d::Zero();
+  std::vector<std::size_t> used;
+  for (std::size_t t = 0; t < offsets.size() && t < information.size(); ++t) {
+    if (!offsets[t].finite() || !all_finite(information[t])) continue;
+    Vector6d d;
+    d << offsets[t].rotation_deg, offsets[t].centre_m;
+    H += information[t];
+    sum += information[t] * d;
+    used.push_back(t);
+  }
+  result.count = static_cast<int>(used.size());
+  if (used.empty() || (centred && used.size() < 2)) return result;
+  const Eigen::LDLT<Matrix6d> solver(H);
+  if (solver.info() != Eigen::Success || !(solver.vectorD().minCoeff() > 1e-12 * solver.vectorD().maxCoeff())) return result;
+  const Matrix6d H_inverse = solver.solve(Matrix6d::Identity());
+  result.mean = H_inverse * sum;
+  Matrix6d meat = Matrix6d::Zero();
+  for (const std::size_t t : used) {
+    Vector6d e;
+    e << offsets[t].rotation_deg, offsets[t].centre_m;
+    if (centred) e -= result.mean;
+    const Vector6d score = information[t] * e;
+    meat += score * score.transpose();
+  }
+  const double k = static_cast<double>(used.size());
+  result.covariance = H_inverse * meat * H_inverse * (centred ? k / (k - 1.0) : 1.0);
+  result.ok = all_finite(result.covariance);
+  return result;
+}
+
+/// Per-axis standard error of the result from the per-scene estimates, each weighted by its
+/// information (weighted_offsets about the result). NaN when it cannot be formed.
 inline std::pair<Eigen::Vector3d, Eigen::Vector3d> information_weighted_error(const std::vector<PoseOffset>& offsets, const std::vector<Matrix6d>& information,
                                                                                int& count) {
-  Matrix6d H = Matrix6d::Zero(), meat = Matrix6d::Zero();
-  count = 0;
-  for (std::size_t t = 0; t < offsets.size(); ++t) {
-    if (!offsets[t].finite() || !all_finite(information[t])) continue;
-    Eigen::Matrix<double, 6, 1> d;
-    d << offsets[t].rotation_deg, offsets[t].centre_m;
-    const Eigen::Matrix<double, 6, 1> score = information[t] * d;
-    H += information[t];
-    meat += score * score.transpose();
-    ++count;
+  const WeightedOffsets weighted = weighted_offsets(offsets, information, false);
+  count = weighted.count;
+  if (!weighted.ok) {
+    const Eigen::Vector3d none = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    return {none, none};
   }
-  const Eigen::Vector3d none = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  if (count == 0) return {none, none};
-  const Eigen::LDLT<Matrix6d> solver(H);
-  if (solver.info() != Eigen::Success || !(solver.vectorD().minCoeff() > 1e-12 * solver.vectorD().maxCoeff())) return {none, none};
-  const Matrix6d H_inverse = solver.solve(Matrix6d::Identity());
-  const Eigen::Matrix<double, 6, 1> variance = (H_inverse * meat * H_inverse).diagonal().cwiseMax(0.0);
+  const Vector6d variance = weighted.covariance.diagonal().cwiseMax(0.0);
   return {variance.head<3>().cwiseSqrt(), variance.tail<3>().cwiseSqrt()};
 }
 
@@ -263,8 +300,9 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
     scene_information.assign(frames.size(), detail::Matrix6d::Constant(std::numeric_limits<double>::quiet_NaN()));
     detail::parallel_for(frames.size(), num_threads, [&](std::size_t t) {
       if (singles[t].front().size() < 6) return;
-      report.scene_edges[t] = pose_offset(refine_edge_alignment(singles[t], camera, T, anchor, local), T);
-      scene_information[t] = detail::edge_information(singles[t], camera, T, local.tau_schedule_px.back());
+      const Isometry3<Scalar> aligned = refine_edge_alignment(singles[t], camera, T, anchor, local);
+      report.scene_edges[t] = pose_offset(aligned, T);
+      scene_information[t] = detail::edge_information(singles[t], camera, aligned, local.tau_schedule_px.back());
     });
   }
 
