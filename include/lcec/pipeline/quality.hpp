@@ -70,7 +70,8 @@ struct QualityOptions {
   /// Scenes with their own PnP pose needed for a verdict (one scene has nothing to agree with).
   int min_independent_estimates = 2;
   // The thresholds were read off the labelled runs of scripts/quality-protocol.sh on the
-  // tuning halves (KITTI raw and KITTI-360 frames 0:5, the 64-beam street): right runs
+  // tuning halves (KITTI raw and KITTI-360 frames 0:5, the 64-beam street; before the edge
+  // spread was weighted by information, which changed none of their verdicts): right runs
   // (<= 0.5 deg / 0.1 m) had sigmas <= 0.095 deg / 0.028 m and edge shifts <= 0.07 deg /
   // 0.024 m; the wrong ones that reached a verdict had a sigma >= 0.19 deg or 0.07 m.
   /// A result is reliable when every per-axis 1-sigma is at most these...
