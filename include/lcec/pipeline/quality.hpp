@@ -2,8 +2,8 @@
 /// \file
 /// The truth-free verdict on a calibration (issue 13): independent estimates of the same
 /// extrinsic — one multi-view PnP per scene (DPCM's correspondences, Eq. 7) and one dense
-/// edge alignment per scene — are compared with the joint result. Their spread about it (each
-/// edge estimate weighted by the information its scene carries, per axis) gives
+/// edge alignment per scene — are compared with the joint result. Their spread about it (for
+/// the edge estimates also weighted by the information each scene carries) gives
 /// a per-axis 1-sigma that includes their disagreement, not only the curvature of the joint
 /// cost ((J^T W J)^-1 of Eq. 10 is ~100x too confident: it sees neither the correspondences'
 /// outliers nor the edge objective's bias); the joint edge alignment restarted from the
@@ -128,9 +128,9 @@ struct QualityReport {
   std::string reason;
   /// Per-axis 1-sigma of the result (axes of PoseOffset), per kind of estimate, the larger
   /// of the two kinds, with the floor in quadrature. NaN without evidence. PnP: the
-  /// root-mean-square offset of the per-scene poses over sqrt(scenes). Edges: the same spread
-  /// with each scene weighted by the information its edges carry at its own alignment (see
-  /// detail::information_weighted_error).
+  /// root-mean-square offset of the per-scene poses over sqrt(scenes). Edges: per axis the
+  /// smaller of the same spread and the spread with each scene weighted by the information its
+  /// edges carry at its own alignment (detail::information_weighted_error).
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d sigma_centre_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   /// The independent estimates: per scene, its PnP pose and its own edge alignment (NaN
@@ -309,7 +309,17 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
 
   int pnp_count = 0, edge_count = 0;
   const auto [pnp_rotation, pnp_centre] = detail::standard_error(report.scene_pnp, pnp_count);
-  const auto [edge_rotation, edge_centre] = detail::information_weighted_error(report.scene_edges, scene_information, edge_count);
+  // The edge estimates' spread two ways, per axis the smaller. The plain one overstates an
+  // axis that single scenes pin only weakly (they wander along it alone: a sideways camera's
+  // tilt against its height, 0.35 deg for a 0.11 deg error); the information-weighted one an
+  // axis that a scene pins strongly but with its own bias (street scenes 0.8 deg off in the
+  // roll they pin best: 0.23 deg for a 0.06 deg error).
+  const auto [weighted_rotation, weighted_centre] = detail::information_weighted_error(report.scene_edges, scene_information, edge_count);
+  const auto [plain_rotation, plain_centre] = detail::standard_error(report.scene_edges, edge_count);
+  const auto smaller = [](const Eigen::Vector3d& weighted, const Eigen::Vector3d& plain) {
+    return all_finite(weighted) ? weighted.cwiseMin(plain).eval() : plain;
+  };
+  const Eigen::Vector3d edge_rotation = smaller(weighted_rotation, plain_rotation), edge_centre = smaller(weighted_centre, plain_centre);
   report.independent_estimates = pnp_count;
   if (pnp_count < options.min_independent_estimates) {
     report.reason = std::to_string(pnp_count) + " scene(s) gave their own PnP pose; a verdict needs " + std::to_string(options.min_independent_estimates) +
