@@ -1,15 +1,18 @@
 // Distance transforms (lcec/alignment/distance_transform.hpp): the squared EDT against a
 // brute-force oracle, exactly (integer squared distances stored as float), on random binary
 // images of many shapes and densities incl. empty (+inf), one pixel, full, 1xN and Nx1; the
-// oriented DTs against the same oracle on the accepted bins; DistanceField sampling (value,
-// gradient vs central differences, scale, borders, outside) and bad input.
+// oriented DTs against the same oracle on the accepted bins, and capped (max_distance) against
+// min(exact, cap); DistanceField sampling (value, gradient vs central differences, scale,
+// borders, outside) and bad input.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <doctest/doctest.h>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lcec/alignment/distance_transform.hpp"
@@ -183,6 +186,49 @@ TEST_CASE("oriented_distance_transforms: bin b sees the edges of bins b-1, b, b+
     CHECK(dts[7](4, 4) == doctest::Approx(std::sqrt(8.0)));
     for (int b = 2; b <= 6; ++b) CHECK(dts[static_cast<std::size_t>(b)](2, 2) == kInf);
   }
+}
+
+TEST_CASE("oriented_distance_transforms with max_distance: min(exact DT, cap), bit for bit") {
+  // Random edge maps of several shapes (1-pixel wide and tall too) and densities, caps from 1
+  // to beyond the image: the windowed minimum must give exactly min(exact DT, cap), also where
+  // a bin has no edge at all (cap everywhere).
+  lcec::Random rng(63);
+  for (const auto& [w, h] : {std::pair{37, 23}, std::pair{1, 19}, std::pair{17, 1}, std::pair{64, 48}, std::pair{5, 5}}) {
+    for (const double density : {0.0, 0.003, 0.03, 0.3}) {
+      lcec::EdgeMap edges;
+      edges.edges = Image<std::uint8_t>(w, h, 1, 0);
+      edges.orientation = Image<std::uint8_t>(w, h, 1, 0);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          if (rng.uniform(0.0, 1.0) >= density) continue;
+          edges.edges(x, y) = 1;
+          edges.orientation(x, y) = static_cast<std::uint8_t>(uniform_int(rng, 0, 7));
+          ++edges.count;
+        }
+      }
+      const std::vector<Image<float>> exact = lcec::oriented_distance_transforms(edges);
+      lcec::DistanceTransformWorkspace workspace;  // shared across caps: buffers resized as needed
+      for (const int cap : {1, 2, 3, 7, 12, 100}) {
+        std::vector<Image<float>> capped;
+        lcec::oriented_distance_transforms(edges, capped, workspace, cap);
+        REQUIRE(capped.size() == exact.size());
+        for (std::size_t b = 0; b < exact.size(); ++b) {
+          Image<float> expected = exact[b];
+          for (std::size_t i = 0; i < expected.size(); ++i) expected.data()[i] = std::min(expected.data()[i], static_cast<float>(cap));
+          INFO(w << "x" << h << " density " << density << " cap " << cap << " bin " << b);
+          const std::string diff = first_difference(capped[b], expected);
+          CHECK_MESSAGE(diff.empty(), diff);
+        }
+      }
+    }
+  }
+  CHECK(contains(message_of<lcec::InvalidArgument>([] {
+                   lcec::EdgeMap edges;
+                   edges.edges = Image<std::uint8_t>(4, 4, 1, 0);
+                   edges.orientation = Image<std::uint8_t>(4, 4, 1, 0);
+                   (void)lcec::oriented_distance_transforms(edges, -1);
+                 }),
+                 "max_distance must be >= 0"));
 }
 
 TEST_CASE("DistanceField: bilinear value, gradient vs central differences, scale, borders") {

@@ -411,6 +411,43 @@ TEST_CASE("image_edge_pyramid with first_level 1 is the full pyramid without its
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { halved.validate(); }), "EdgeAlignmentOptions::first_level"));
 }
 
+TEST_CASE("distance_cap_px: capped distance fields give exactly the exact fields' costs and local alignment") {
+  // The cap's promise (EdgeAlignmentOptions::distance_cap_px): at >= the largest tau + 2
+  // coarsest-level pixels, nothing the alignment evaluates changes, to the last bit.
+  lcec::EdgeAlignmentOptions exact = scene_options();
+  exact.global_search = false;
+  exact.tau_schedule_px = {10.0, 5.0, 3.0};
+  lcec::EdgeAlignmentOptions capped = exact;
+  capped.distance_cap_px = exact.largest_tau_px() + 2 * exact.coarsest_scale();  // 10 + 4
+  const Frames exact_frames = frames_from(local_start(), exact), capped_frames = frames_from(local_start(), capped);
+  for (const lcec::Isometry3d& T : {truth(), local_start(), global_start()}) {
+    for (int level = 0; level < exact.levels; ++level) {
+      for (const double tau : {3.0, 5.0, 10.0}) {
+        for (const int power : {1, 2}) {
+          CHECK(lcec::detail::edge_cost(capped_frames, camera(), T, level, tau, power) == lcec::detail::edge_cost(exact_frames, camera(), T, level, tau, power));
+        }
+      }
+    }
+  }
+  const auto a = lcec::align_edges(exact_frames, camera(), local_start(), exact);
+  const auto b = lcec::align_edges(capped_frames, camera(), local_start(), capped);
+  REQUIRE(a.ok());
+  CHECK(b.T_camera_lidar.matrix() == a.T_camera_lidar.matrix());
+  CHECK(b.cost == a.cost);
+  CHECK(lcec::calibration_error(b.T_camera_lidar, truth()).rotation_deg < 0.08);
+  // Values beyond the cap read as the cap, not as the exact distance.
+  const lcec::DistanceField& field = capped_frames[0].image.fields[0][0];
+  CHECK(*std::max_element(field.distance.data(), field.distance.data() + field.distance.size()) <= 14.0f);
+
+  capped.distance_cap_px = 13.5;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { capped.validate(); }), "distance_cap_px = 13.5"));
+  capped.global_search = true;  // the grids' taus count too: 20 px wide rotations + 2 * 2 px
+  capped.distance_cap_px = 14.0;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { capped.validate(); }), "largest tau (20.0"));
+  capped.distance_cap_px = 24.0;
+  CHECK_NOTHROW(capped.validate());
+}
+
 TEST_CASE("levelled_edge_view: the guess's heading about LiDAR z, no pitch or roll, at the LiDAR origin") {
   const lcec::Isometry3d front = lcec::front_facing_rotation<double>();
   CHECK(lcec::levelled_edge_view(front).isApprox(front, 1e-12));

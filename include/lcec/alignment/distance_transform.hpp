@@ -14,7 +14,10 @@
 /// oriented_distance_transforms(edges): one Euclidean DT per orientation bin b of the edge
 /// pixels whose bin is b, b - 1 or b + 1 (mod B) (with B < 3 every bin accepts every edge).
 /// A bin image is all +inf when no edge pixel is accepted. Distances are in the pixels of the
-/// edge map (use DistanceField::scale for a pyramid level).
+/// edge map (use DistanceField::scale for a pyramid level). With max_distance = C > 0 every
+/// value is min(DT, C) instead (C where no edge pixel is accepted), computed by a windowed
+/// minimum over fewer than C columns each side: several times faster for the small C a local
+/// alignment needs.
 ///
 /// DistanceField::sample at full-resolution coordinates (x, y): u = x / scale, v = y / scale
 /// (downsample2 in image_edges.hpp makes level-L pixel u sit exactly on full-resolution pixel
@@ -53,17 +56,20 @@ struct DistanceTransformWorkspace {
   std::vector<int> v;                // envelope: parabola apexes
   std::vector<std::int64_t> c, num, den;  // envelope: d^2 + v^2, left boundaries num / den
   std::vector<std::int32_t> owner;   // per pixel of a row: its envelope parabola
+  std::vector<float> row_squared;    // capped: a row's squared column distances, padded
 };
 
 namespace detail {
 
 constexpr std::int32_t kDtInfinity = std::int32_t{1} << 29;
 
-/// Squared (or, with take_sqrt, plain) EDT of the feature set given pixel by pixel by
+/// Per pixel, the distance to the nearest feature pixel of its column, into ws.column (w x h,
+/// kDtInfinity where the column has none), for the feature set given pixel by pixel by
 /// `is_feature(y)` (a callable returning, for row y, a callable x -> bool; inlined in the
-/// vectorised column scans) into `out` (w x h floats).
+/// vectorised column scans). False when there is no feature pixel at all (ws.column is then
+/// only half done).
 template <class IsFeature>
-void distance_transform_core(int w, int h, IsFeature&& is_feature, float* out, DistanceTransformWorkspace& ws, bool take_sqrt) {
+bool column_distances(int w, int h, IsFeature&& is_feature, DistanceTransformWorkspace& ws) {
   const std::size_t sw = static_cast<std::size_t>(w);
   ws.column.resize(sw * static_cast<std::size_t>(h));
   std::int32_t* col = ws.column.data();
@@ -82,16 +88,26 @@ void distance_transform_core(int w, int h, IsFeature&& is_feature, float* out, D
   const std::int32_t* last = col + static_cast<std::size_t>(h - 1) * sw;
   std::int32_t nearest = kDtInfinity;
   for (int x = 0; x < w; ++x) nearest = std::min(nearest, last[x]);
-  if (nearest >= kDtInfinity) {
-    std::fill(out, out + sw * static_cast<std::size_t>(h), std::numeric_limits<float>::infinity());
-    return;
-  }
+  if (nearest >= kDtInfinity) return false;
   // Bottom-up: min with the nearest feature below.
   for (int y = h - 2; y >= 0; --y) {
     std::int32_t* d = col + static_cast<std::size_t>(y) * sw;
     const std::int32_t* below = d + sw;
     for (int x = 0; x < w; ++x) d[x] = std::min(d[x], below[x] + 1);
   }
+  return true;
+}
+
+/// Squared (or, with take_sqrt, plain) EDT of the feature set `is_feature` (see
+/// column_distances) into `out` (w x h floats).
+template <class IsFeature>
+void distance_transform_core(int w, int h, IsFeature&& is_feature, float* out, DistanceTransformWorkspace& ws, bool take_sqrt) {
+  const std::size_t sw = static_cast<std::size_t>(w);
+  if (!column_distances(w, h, is_feature, ws)) {
+    std::fill(out, out + sw * static_cast<std::size_t>(h), std::numeric_limits<float>::infinity());
+    return;
+  }
+  const std::int32_t* col = ws.column.data();
   // Rows: lower envelope of the parabolas (x - q)^2 + d(q)^2 over the finite d(q), in integer
   // arithmetic: parabola k has apex v[k] and c[k] = d(v)^2 + v^2; its left boundary is the
   // rational num[k] / den[k] (den > 0); the first parabola's boundary is -inf (never popped).
@@ -163,6 +179,39 @@ void distance_transform_core(int w, int h, IsFeature&& is_feature, float* out, D
   }
 }
 
+/// min(EDT, cap) of the feature set `is_feature` into `out`, cap >= 1: per pixel the minimum
+/// of dx^2 + min(column distance(x + dx), cap)^2 over |dx| < cap, clipped to cap. Exact:
+/// where the EDT is < cap its nearest feature lies < cap columns away at a column distance
+/// < cap, and every other candidate is >= the EDT; elsewhere every candidate is >= cap^2.
+/// cap - 1 vectorised passes per row instead of the envelope: the cheaper one for small caps.
+/// In float (small integers, exact), whose min and add vectorise on every x86-64.
+template <class IsFeature>
+void capped_distance_transform_core(int w, int h, IsFeature&& is_feature, int cap, float* out, DistanceTransformWorkspace& ws) {
+  const std::size_t sw = static_cast<std::size_t>(w), pad = static_cast<std::size_t>(cap);
+  const float cap_value = static_cast<float>(cap);
+  if (!column_distances(w, h, is_feature, ws)) {
+    std::fill(out, out + sw * static_cast<std::size_t>(h), cap_value);
+    return;
+  }
+  // The row's squared column distances, with `cap` entries on either side at the cap.
+  ws.row_squared.assign(sw + 2 * pad, cap_value * cap_value);
+  float* squared = ws.row_squared.data() + pad;
+  for (int y = 0; y < h; ++y) {
+    const std::int32_t* d = ws.column.data() + static_cast<std::size_t>(y) * sw;
+    float* o = out + static_cast<std::size_t>(y) * sw;
+    for (int x = 0; x < w; ++x) {
+      const float c = static_cast<float>(std::min(d[x], cap));
+      squared[x] = c * c;
+      o[x] = squared[x];
+    }
+    for (int dx = 1; dx < cap; ++dx) {
+      const float offset = static_cast<float>(dx * dx);
+      for (int x = 0; x < w; ++x) o[x] = std::min(o[x], std::min(squared[x - dx], squared[x + dx]) + offset);
+    }
+    for (int x = 0; x < w; ++x) o[x] = std::min(std::sqrt(o[x]), cap_value);
+  }
+}
+
 inline void check_features(const Image<std::uint8_t>& features, const char* function) {
   if (features.empty()) throw InvalidArgument(std::string(function) + ": features image is empty");
   if (features.channels() != 1) {
@@ -219,9 +268,11 @@ inline Image<float> distance_transform(const Image<std::uint8_t>& features) {
 }
 
 /// One Euclidean DT per orientation bin (bins b - 1, b, b + 1 accepted), reusing `out`'s
-/// images and `workspace`. Throws InvalidArgument when the edge map's images are empty, of
-/// different sizes or not 1-channel, bins is outside [1, 32], or an edge pixel's bin >= bins.
-inline void oriented_distance_transforms(const EdgeMap& edges, std::vector<Image<float>>& out, DistanceTransformWorkspace& ws) {
+/// images and `workspace`; with max_distance > 0, min(DT, max_distance) (see the file
+/// comment). Throws InvalidArgument when the edge map's images are empty, of different sizes
+/// or not 1-channel, bins is outside [1, 32], an edge pixel's bin >= bins, or max_distance < 0.
+inline void oriented_distance_transforms(const EdgeMap& edges, std::vector<Image<float>>& out, DistanceTransformWorkspace& ws,
+                                         int max_distance = 0) {
   const char* function = "oriented_distance_transforms";
   detail::check_features(edges.edges, function);
   const int w = edges.edges.width(), h = edges.edges.height(), bins = edges.bins;
@@ -231,6 +282,7 @@ inline void oriented_distance_transforms(const EdgeMap& edges, std::vector<Image
                           std::to_string(w) + "x" + std::to_string(h) + "x1");
   }
   if (bins < 1 || bins > 32) throw InvalidArgument(std::string(function) + ": bins must be in [1, 32], got " + std::to_string(bins));
+  if (max_distance < 0) throw InvalidArgument(std::string(function) + ": max_distance must be >= 0 (0: none), got " + std::to_string(max_distance));
   const std::size_t n = edges.edges.size();
   ws.bits.resize(n);
   const std::uint8_t* e = edges.edges.data();
@@ -253,21 +305,24 @@ inline void oriented_distance_transforms(const EdgeMap& edges, std::vector<Image
     Image<float>& image = out[static_cast<std::size_t>(b)];
     detail::ensure_size(image, w, h);
     const std::uint32_t* bits = ws.bits.data();
-    detail::distance_transform_core(
-        w, h,
-        [&](int y) {
-          const std::uint32_t* r = bits + static_cast<std::size_t>(y) * sw;
-          return [r, accept](int x) { return (r[x] & accept) != 0; };
-        },
-        image.data(), ws, true);
+    const auto is_feature = [&](int y) {
+      const std::uint32_t* r = bits + static_cast<std::size_t>(y) * sw;
+      return [r, accept](int x) { return (r[x] & accept) != 0; };
+    };
+    if (max_distance > 0) {
+      detail::capped_distance_transform_core(w, h, is_feature, max_distance, image.data(), ws);
+    } else {
+      detail::distance_transform_core(w, h, is_feature, image.data(), ws, true);
+    }
   }
 }
 
-/// Per orientation bin b: Euclidean DT of the edge pixels whose bin is b, b - 1 or b + 1.
-inline std::vector<Image<float>> oriented_distance_transforms(const EdgeMap& edges) {
+/// Per orientation bin b: Euclidean DT of the edge pixels whose bin is b, b - 1 or b + 1
+/// (capped at max_distance when > 0).
+inline std::vector<Image<float>> oriented_distance_transforms(const EdgeMap& edges, int max_distance = 0) {
   DistanceTransformWorkspace workspace;
   std::vector<Image<float>> out;
-  oriented_distance_transforms(edges, out, workspace);
+  oriented_distance_transforms(edges, out, workspace, max_distance);
   return out;
 }
 

@@ -29,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <iterator>
 #include <limits>
 #include <string>
@@ -145,9 +146,25 @@ struct EdgeAlignmentOptions {
 
   /// false: no grids, only the refinement from the start (a local alignment).
   bool global_search = true;
+  /// 0: exact distance transforms. > 0: every distance field is min(DT, this), full-resolution
+  /// pixels, computed several times faster (oriented_distance_transforms' max_distance). It
+  /// must be >= largest_tau_px() + 2 pixels of the coarsest level (validate() checks): where
+  /// the cap changes a bilinear sample, the sample is then beyond every tau both ways, so
+  /// costs, gradients, neutral values and alignments are exactly those of the exact DTs.
+  double distance_cap_px = 0.0;
   /// 0 = hardware concurrency. Except at 1, the camera model is called from several threads
   /// at once (prepare_edge_frames, align_edges); at 1 only from the calling thread.
   int num_threads = 0;
+
+  /// The largest tau the alignment evaluates with these options (the grids' only with global_search).
+  double largest_tau_px() const {
+    double largest = selection_tau_px;
+    for (const double tau : tau_schedule_px) largest = std::max(largest, tau);
+    if (global_search) largest = std::max({largest, rotation_tau_px, rotation_wide_tau_px, translation_tau_px});
+    return largest;
+  }
+  /// The scale of the coarsest pyramid level (full-resolution pixels per level pixel).
+  double coarsest_scale() const { return std::ldexp(1.0, first_level + levels - 1); }
 
   void validate() const {
     canny.validate();
@@ -197,6 +214,12 @@ struct EdgeAlignmentOptions {
       throw InvalidArgument("EdgeAlignmentOptions: a grid has more than 101 steps per axis (range / step > 50)");
     }
     if (num_threads < 0) throw InvalidArgument("EdgeAlignmentOptions::num_threads must be >= 0");
+    non_negative(distance_cap_px, "distance_cap_px");
+    if (distance_cap_px > 0 && distance_cap_px < largest_tau_px() + 2 * coarsest_scale()) {
+      throw InvalidArgument("EdgeAlignmentOptions::distance_cap_px = " + std::to_string(distance_cap_px) + " must be 0 or >= the largest tau (" +
+                            std::to_string(largest_tau_px()) + " px) + 2 pixels of the coarsest level (" + std::to_string(2 * coarsest_scale()) +
+                            " px)");
+    }
   }
 };
 
@@ -247,22 +270,31 @@ inline ImageEdgePyramid image_edge_pyramid(const Image<float>& grey, const EdgeA
     if (level > 0) level_image = downsample2(level_image);
     const EdgeMap edges = canny(level_image, options.canny);
     pyramid.edge_pixels.push_back(edges.count);
-    std::vector<Image<float>> dts = oriented_distance_transforms(edges);
     const double scale = std::ldexp(1.0, options.first_level + level);
+    const int cap = static_cast<int>(std::ceil(options.distance_cap_px / scale));  // level pixels; 0 = exact
+    std::vector<Image<float>> dts = oriented_distance_transforms(edges, cap);
     std::vector<DistanceField> fields;
     std::vector<ImageEdgePyramid::Distribution> distributions;
+    // Bin k holds full-resolution distances in [k, k + 1) * kNeutralBinPx; kNeutralMax and
+    // beyond (and +inf) go to the last bin. scale / kNeutralBinPx is a power of two, so the
+    // float product is exact. Four interleaved integer histograms: neighbouring pixels mostly
+    // fall in the same bin, and one counter would make every increment wait for the last.
+    const float to_bin = static_cast<float>(scale / ImageEdgePyramid::kNeutralBinPx);
+    constexpr float last_bin = static_cast<float>(ImageEdgePyramid::kNeutralBins - 1);
     for (Image<float>& dt : dts) {
-      std::array<double, ImageEdgePyramid::kNeutralBins> histogram{};
+      std::array<std::array<std::uint32_t, ImageEdgePyramid::kNeutralBins>, 4> counts{};
+      const float* values = dt.data();
       for (std::size_t i = 0; i < dt.size(); ++i) {
-        const double d = std::min(static_cast<double>(dt.data()[i]) * scale, ImageEdgePyramid::kNeutralMax - 1e-9);
-        histogram[static_cast<std::size_t>(d / ImageEdgePyramid::kNeutralBinPx)] += 1.0;
+        const float bin = std::min(values[i] * to_bin, last_bin);
+        ++counts[i & 3u][static_cast<std::size_t>(bin)];
       }
       ImageEdgePyramid::Distribution distribution;
       for (std::size_t k = 0; k < ImageEdgePyramid::kNeutralBins; ++k) {
+        const double count = static_cast<double>(counts[0][k]) + counts[1][k] + counts[2][k] + counts[3][k];
         const double centre = (static_cast<double>(k) + 0.5) * ImageEdgePyramid::kNeutralBinPx;
-        distribution.count[k + 1] = distribution.count[k] + histogram[k];
-        distribution.sum[k + 1] = distribution.sum[k] + histogram[k] * centre;
-        distribution.sum2[k + 1] = distribution.sum2[k] + histogram[k] * centre * centre;
+        distribution.count[k + 1] = distribution.count[k] + count;
+        distribution.sum[k + 1] = distribution.sum[k] + count * centre;
+        distribution.sum2[k + 1] = distribution.sum2[k] + count * centre * centre;
       }
       distributions.push_back(distribution);
       fields.push_back(DistanceField{std::move(dt), scale});

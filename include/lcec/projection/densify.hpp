@@ -62,28 +62,31 @@ inline void densify_in_place(Image<float>& depth, Image<float>* value, const Ima
   options.validate();
   const int w = depth.width(), h = depth.height();
   const double jump = options.max_relative_jump;
-  for (int x = 0; x < w; ++x) {
-    int last = -1;
-    for (int y = 0; y < h; ++y) {
-      if (index(x, y) < 0) continue;
-      if (last >= 0) {
-        const int gap = y - last - 1;
-        if (gap >= 1 && gap <= options.max_gap_px) {
-          const float d0 = depth(x, last), d1 = depth(x, y);
-          if (depth_compatible(d0, d1, jump)) {
-            const double inv0 = 1.0 / d0, inv1 = 1.0 / d1;
-            const double span = static_cast<double>(y - last);
-            for (int k = last + 1; k < y; ++k) {
-              const double s = static_cast<double>(k - last) / span;
-              depth(x, k) = static_cast<float>(1.0 / ((1.0 - s) * inv0 + s * inv1));
-              if (value != nullptr) {
-                (*value)(x, k) = static_cast<float>((1.0 - s) * (*value)(x, last) + s * (*value)(x, y));
-              }
+  // Down every column at once, row by row (a column-by-column walk misses the cache on every
+  // pixel of a megapixel view): last[x] is column x's latest valid row. A fill writes only
+  // between two valid pixels, so each column's result is that of its own top-down walk.
+  std::vector<int> last(static_cast<std::size_t>(w), -1);
+  for (int y = 0; y < h; ++y) {
+    const std::int32_t* valid = index.row(y);
+    for (int x = 0; x < w; ++x) {
+      if (valid[x] < 0) continue;
+      int& above = last[static_cast<std::size_t>(x)];
+      const int gap = y - above - 1;
+      if (above >= 0 && gap >= 1 && gap <= options.max_gap_px) {
+        const float d0 = depth(x, above), d1 = depth(x, y);
+        if (depth_compatible(d0, d1, jump)) {
+          const double inv0 = 1.0 / d0, inv1 = 1.0 / d1;
+          const double span = static_cast<double>(y - above);
+          for (int k = above + 1; k < y; ++k) {
+            const double s = static_cast<double>(k - above) / span;
+            depth(x, k) = static_cast<float>(1.0 / ((1.0 - s) * inv0 + s * inv1));
+            if (value != nullptr) {
+              (*value)(x, k) = static_cast<float>((1.0 - s) * (*value)(x, above) + s * (*value)(x, y));
             }
           }
         }
       }
-      last = y;
+      above = y;
     }
   }
   if (!options.horizontal_fill || w < 3) return;
@@ -94,7 +97,7 @@ inline void densify_in_place(Image<float>& depth, Image<float>* value, const Ima
     for (int x = 1; x + 1 < w; ++x) {
       if (depth(x, y) > 0) continue;
       const float dl = depth(x - 1, y), dr = depth(x + 1, y);
-      if (depth_compatible(dl, dr, jump)) fills.push_back(y * w + x);
+      if (dl > 0 && dr > 0 && depth_compatible(dl, dr, jump)) fills.push_back(y * w + x);  // the first test is cheap and rejects most
     }
   }
   for (const std::int32_t p : fills) {

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lcec/core/error.hpp"
@@ -101,30 +102,42 @@ struct EdgePoint {
 
 namespace detail {
 
-/// The automatic max_horizontal_gap_px (rows) or max_vertical_gap_px (columns): 1.5 x the
+/// The automatic max_horizontal_gap_px (first) and max_vertical_gap_px (second): 1.5 x the
 /// median run of empty pixels between consecutive points of a row (column) of the index map
-/// — the scan's azimuth (beam) step in pixels —, >= 2.
-inline int automatic_gap(const Image<std::int32_t>& index, bool along_columns) {
-  // The median run (of those < 64) from their histogram: the element of rank count / 2.
-  std::array<std::size_t, 64> runs{};
-  std::size_t count = 0;
-  const int lines = along_columns ? index.width() : index.height(), length = along_columns ? index.height() : index.width();
-  for (int line = 0; line < lines; ++line) {
-    int previous = -1;
-    for (int i = 0; i < length; ++i) {
-      if ((along_columns ? index(line, i) : index(i, line)) < 0) continue;
-      if (previous >= 0 && i - previous - 1 < 64) {
-        ++runs[static_cast<std::size_t>(i - previous - 1)];
-        ++count;
+/// — the scan's azimuth (beam) step in pixels —, >= 2. Both from one row-major pass (walking
+/// a megapixel map down its columns misses the cache on every pixel).
+inline std::pair<int, int> automatic_gaps(const Image<std::int32_t>& index) {
+  // Each median (of the runs < 64) from a histogram: the element of rank count / 2.
+  std::array<std::size_t, 64> row_runs{}, column_runs{};
+  std::size_t row_count = 0, column_count = 0;
+  const int w = index.width(), h = index.height();
+  std::vector<int> above(static_cast<std::size_t>(w), -1);  // each column's last filled row
+  for (int y = 0; y < h; ++y) {
+    const std::int32_t* row = index.row(y);
+    int left = -1;  // this row's last filled column
+    for (int x = 0; x < w; ++x) {
+      if (row[x] < 0) continue;
+      if (left >= 0 && x - left - 1 < 64) {
+        ++row_runs[static_cast<std::size_t>(x - left - 1)];
+        ++row_count;
       }
-      previous = i;
+      left = x;
+      int& last = above[static_cast<std::size_t>(x)];
+      if (last >= 0 && y - last - 1 < 64) {
+        ++column_runs[static_cast<std::size_t>(y - last - 1)];
+        ++column_count;
+      }
+      last = y;
     }
   }
-  if (count == 0) return 2;
-  std::size_t below = 0;
-  int median = 0;
-  while (below + runs[static_cast<std::size_t>(median)] <= count / 2) below += runs[static_cast<std::size_t>(median++)];
-  return std::max(2, static_cast<int>(std::ceil(1.5 * median)));
+  const auto gap = [](const std::array<std::size_t, 64>& runs, std::size_t count) {
+    if (count == 0) return 2;
+    std::size_t below = 0;
+    int median = 0;
+    while (below + runs[static_cast<std::size_t>(median)] <= count / 2) below += runs[static_cast<std::size_t>(median++)];
+    return std::max(2, static_cast<int>(std::ceil(1.5 * median)));
+  };
+  return {gap(row_runs, row_count), gap(column_runs, column_count)};
 }
 
 }  // namespace detail
@@ -141,7 +154,9 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     int pixel, background_x, background_y;
   };
   std::vector<Jump> jumps;
-  const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : detail::automatic_gap(view.index, false);
+  const bool automatic = options.max_horizontal_gap_px < 0 || (options.vertical_jumps && options.max_vertical_gap_px < 0);
+  const std::pair<int, int> gaps = automatic ? detail::automatic_gaps(view.index) : std::pair<int, int>{2, 2};
+  const int max_gap = options.max_horizontal_gap_px >= 0 ? options.max_horizontal_gap_px : gaps.first;
 
   // The pixel holding the point for foreground pixel (x, y), or -1.
   const auto source_pixel = [&](int x, int y) -> int {
@@ -174,21 +189,25 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
     }
   }
   if (options.vertical_jumps) {
-    const int max_vertical_gap = options.max_vertical_gap_px >= 0 ? options.max_vertical_gap_px : detail::automatic_gap(view.index, true);
-    for (int x = 0; x < w; ++x) {
-      int previous = -1;  // last filled row of this column
-      for (int y = 0; y < h; ++y) {
+    const int max_vertical_gap = options.max_vertical_gap_px >= 0 ? options.max_vertical_gap_px : gaps.second;
+    // Every column at once, row by row (cache-friendly; see automatic_gaps). Each column's
+    // jumps come in the same order as from its own walk, which is all the stable sort below
+    // needs: a pixel's jumps are all of its own column.
+    std::vector<int> previous(static_cast<std::size_t>(w), -1);  // last filled row of each column
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
         const float b = depth(x, y);
         if (!(b > 0)) continue;
-        if (previous >= 0 && y - previous - 1 <= max_vertical_gap) {
-          const float a = depth(x, previous);
+        int& above = previous[static_cast<std::size_t>(x)];
+        if (above >= 0 && y - above - 1 <= max_vertical_gap) {
+          const float a = depth(x, above);
           const double threshold = std::max(options.vertical_relative_jump * std::min(a, b), options.vertical_min_jump);
           if (std::abs(static_cast<double>(a) - static_cast<double>(b)) > threshold) {
-            const int p = source_pixel(x, a < b ? previous : y);
-            if (p >= 0) jumps.push_back({p, x, a < b ? y : previous});
+            const int p = source_pixel(x, a < b ? above : y);
+            if (p >= 0) jumps.push_back({p, x, a < b ? y : above});
           }
         }
-        previous = y;
+        above = y;
       }
     }
   }
