@@ -4,7 +4,8 @@
 /// (`trials` seeds per level, each starting at another frame and cycling through the drive),
 /// the share detected as `drifted` within 10 frames and the mean delay; at the truth, the share
 /// of decided frames called `drifted` (false alarms) over every start; and the time per frame
-/// on one thread (edge preparation, then the monitor's own alignment and test).
+/// on one thread of push(cloud, image) in a stream (median and max; edge preparation, the
+/// frame's alignment and the test), and of the alignment and test alone.
 ///   bench_monitor [trials per level, default 20]
 #include <lcec/core/metrics.hpp>
 #include <lcec/core/random.hpp>
@@ -15,6 +16,7 @@
 #include <lcec/io.hpp>
 #endif
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -49,13 +51,24 @@ void run(const Drive& drive, int trials) {
   lcec::MonitorOptions options;
   options.edges.num_threads = 1;
   const lcec::MiscalibrationMonitor<double> at_truth(drive.camera, drive.truth, options);
-  std::vector<lcec::EdgeFrame<double>> prepared;
-  double prepare_s = 0;
-  lcec::Renderer<double> renderer;  // reused frame to frame, as push(cloud, image) does
+  // The host's cost: push(cloud, image) as a stream uses it (prepare, align, decide; the
+  // frame freed after), over two passes through the drive, the second one timed.
+  std::vector<double> push_ms;
+  {
+    lcec::MiscalibrationMonitor<double> stream(drive.camera, drive.truth, options);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t f = 0; f < drive.clouds.size(); ++f) {
+        const auto t0 = std::chrono::steady_clock::now();
+        stream.push(drive.clouds[f], drive.images[f]);
+        if (pass == 1) push_ms.push_back(1e3 * seconds_since(t0));
+      }
+    }
+  }
+  std::sort(push_ms.begin(), push_ms.end());
+  std::vector<lcec::EdgeFrame<double>> prepared;  // for the trials below, prepared once
+  lcec::Renderer<double> renderer;
   for (std::size_t f = 0; f < drive.clouds.size(); ++f) {
-    const auto t0 = std::chrono::steady_clock::now();
     prepared.push_back(lcec::prepare_edge_frame(drive.clouds[f], drive.images[f], drive.camera, at_truth.view(), options.edges, renderer));
-    prepare_s += seconds_since(t0);
   }
   const std::size_t n = prepared.size();
   // At the truth: every start, 3 passes through the drive.
@@ -75,8 +88,9 @@ void run(const Drive& drive, int trials) {
       alarms += report.decision == lcec::MonitorDecision::drifted;
     }
   }
-  std::printf("%s: %zu frames; at the truth %d of %d decided frames drifted (false alarms %.1f %%); per frame: edge preparation %.1f ms, monitor %.1f ms (1 thread)\n",
-              drive.name.c_str(), n, alarms, decided, decided ? 100.0 * alarms / decided : 0.0, 1e3 * prepare_s / static_cast<double>(n),
+  std::printf("%s: %zu frames; at the truth %d of %d decided frames drifted (false alarms %.1f %%); per frame (1 thread): push(cloud, image) median %.1f ms, "
+              "max %.1f ms, of which the alignment and test %.1f ms\n",
+              drive.name.c_str(), n, alarms, decided, decided ? 100.0 * alarms / decided : 0.0, push_ms[push_ms.size() / 2], push_ms.back(),
               1e3 * push_s / pushes);
   for (const auto& [deg, m] : {std::pair{0.5, 0.05}, std::pair{1.0, 0.1}}) {
     int detected = 0, delay_sum = 0;
