@@ -201,16 +201,16 @@ TEST_CASE("assess_quality: the intrinsics check flags a focal length 5 % off, wh
   }
 }
 
-TEST_CASE("offset_from_tangent: a small left perturbation moves pose_offset by the matrix times delta") {
+TEST_CASE("tangent_from_offset: the left perturbation it gives moves pose_offset by the offset asked for") {
   const lcec::Isometry3d T = lcec::sim::default_T_camera_lidar();
-  const lcec::detail::Matrix6d M = lcec::detail::offset_from_tangent(T);
-  Eigen::Matrix<double, 6, 1> delta;
-  delta << 2e-5, -1e-5, 3e-5, 1e-5, 2e-5, -3e-5;
-  const lcec::PoseOffset offset = lcec::pose_offset(lcec::perturb_left<double>(T, delta), T);
+  const lcec::detail::Matrix6d M = lcec::detail::tangent_from_offset(T);
+  Eigen::Matrix<double, 6, 1> wanted;  // deg, m
+  wanted << 2e-3, -1e-3, 3e-3, 1e-5, 2e-5, -3e-5;
+  const lcec::PoseOffset offset = lcec::pose_offset(lcec::perturb_left<double>(T, M * wanted), T);
   Eigen::Matrix<double, 6, 1> measured;
   measured << offset.rotation_deg, offset.centre_m;
   // Second-order terms are ~|delta|^2 ~ 1e-9 of the 1e-3 deg / 1e-5 m offsets.
-  CHECK((measured - M * delta).norm() < 1e-8);
+  CHECK((measured - wanted).norm() < 1e-8);
 }
 
 namespace {
@@ -242,10 +242,10 @@ TEST_CASE("information_weighted_error: equal information gives standard_error, a
   }
   const Matrix6d A = normal_matrix(random);
   const Matrix6d shared = A * A.transpose() + Matrix6d::Identity();
-  int weighted_count = 0, plain_count = 0;
-  const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(5, shared), weighted_count);
+  int plain_count = 0;
+  const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(5, shared));
   const auto [plain_rotation, plain_centre] = lcec::detail::standard_error(offsets, plain_count);
-  CHECK(weighted_count == 5);
+  CHECK(lcec::detail::weighted_offsets(offsets, std::vector<Matrix6d>(5, shared), false).count == 5);
   CHECK(plain_count == 5);
   CHECK((rotation - plain_rotation).norm() < 1e-12);
   CHECK((centre - plain_centre).norm() < 1e-12);
@@ -256,20 +256,20 @@ TEST_CASE("information_weighted_error: equal information gives standard_error, a
   offsets.push_back(offset_of(far));
   std::vector<Matrix6d> information(6, Matrix6d::Identity());
   information[5](0, 0) = 1e-4;
-  const auto [with_weak, centre_weak] = lcec::detail::information_weighted_error(offsets, information, weighted_count);
+  const auto [with_weak, centre_weak] = lcec::detail::information_weighted_error(offsets, information);
   const auto [plain_with_far, centre_far] = lcec::detail::standard_error(offsets, plain_count);
   CHECK(plain_with_far(0) > 0.5);
   CHECK(with_weak(0) < 0.1);
   // The same scene with full information about the axis counts as much as the others.
   information[5](0, 0) = 1.0;
-  const auto [with_strong, centre_strong] = lcec::detail::information_weighted_error(offsets, information, weighted_count);
+  const auto [with_strong, centre_strong] = lcec::detail::information_weighted_error(offsets, information);
   CHECK(with_strong(0) == doctest::Approx(plain_with_far(0)).epsilon(1e-12));
   // Non-finite offsets or information are skipped; singular total information gives NaN.
   offsets.push_back(lcec::PoseOffset{});
   information.push_back(Matrix6d::Identity());
-  lcec::detail::information_weighted_error(offsets, information, weighted_count);
-  CHECK(weighted_count == 6);
-  const auto [singular, centre_singular] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(7, Matrix6d::Zero()), weighted_count);
+  CHECK(lcec::detail::weighted_offsets(offsets, information, false).count == 6);
+  CHECK(lcec::detail::information_weighted_error(offsets, information).first.allFinite());
+  const auto [singular, centre_singular] = lcec::detail::information_weighted_error(offsets, std::vector<Matrix6d>(7, Matrix6d::Zero()));
   CHECK_FALSE(singular.allFinite());
 }
 
@@ -334,8 +334,7 @@ TEST_CASE("information_weighted_error: over trials, its variance matches the spr
     }
     const Eigen::Matrix<double, 6, 1> joint = total.inverse() * weighted_sum;
     spread += joint.cwiseAbs2();
-    int count = 0;
-    const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, information, count);
+    const auto [rotation, centre] = lcec::detail::information_weighted_error(offsets, information);
     Eigen::Matrix<double, 6, 1> sigma;
     sigma << rotation, centre;
     mean_sandwich += sigma.cwiseAbs2();

@@ -125,7 +125,6 @@ class MiscalibrationMonitor {
     T_ = T_camera_lidar;
     view_ = levelled_edge_view(T_, options_.edges.view_heading_step_deg, Eigen::Matrix<Scalar, 3, 1>(options_.lidar_origin.template cast<Scalar>()));
     window_.clear();
-    information_.clear();
   }
   const Isometry3<Scalar>& extrinsic() const noexcept { return T_; }
 
@@ -159,15 +158,9 @@ class MiscalibrationMonitor {
       const detail::Matrix6d information = detail::edge_information(one, camera_, aligned, options_.edges.tau_schedule_px.back());
       report.used = report.offset.finite() && all_finite(information);
       if (!report.used) report.note = "the frame's alignment is not finite";
-      if (report.used) {
-        window_.push_back(report.offset);
-        information_.push_back(information);
-      }
+      if (report.used) window_.push_back({report.offset, information});
     }
-    while (static_cast<int>(window_.size()) > options_.window) {
-      window_.pop_front();
-      information_.pop_front();
-    }
+    while (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
     decide(report);
     return report;
   }
@@ -192,7 +185,13 @@ class MiscalibrationMonitor {
       report.reason = std::to_string(k) + " usable frame(s) in the window, a decision needs " + std::to_string(options_.min_frames);
       return;
     }
-    const detail::WeightedOffsets weighted = detail::weighted_offsets({window_.begin(), window_.end()}, {information_.begin(), information_.end()}, true);
+    std::vector<PoseOffset> offsets;
+    std::vector<detail::Matrix6d> information;
+    for (const WindowFrame& frame : window_) {
+      offsets.push_back(frame.offset);
+      information.push_back(frame.information);
+    }
+    const detail::WeightedOffsets weighted = detail::weighted_offsets(offsets, information, true);
     if (!weighted.ok) {
       report.decision = MonitorDecision::not_enough_evidence;
       report.reason = "the window's frames do not pin every axis together (singular information)";
@@ -216,8 +215,11 @@ class MiscalibrationMonitor {
   MonitorOptions options_;
   Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
   Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
-  std::deque<PoseOffset> window_;
-  std::deque<detail::Matrix6d> information_;  // per frame in the window, at its alignment
+  struct WindowFrame {
+    PoseOffset offset;
+    detail::Matrix6d information;  // at the frame's own alignment
+  };
+  std::deque<WindowFrame> window_;
   Renderer<Scalar> renderer_;  // the LiDAR edge view's buffers, reused frame to frame
 };
 

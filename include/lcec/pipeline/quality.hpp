@@ -219,10 +219,8 @@ inline WeightedOffsets weighted_offsets(const std::vector<PoseOffset>& offsets, 
 
 /// Per-axis standard error of the result from the per-scene estimates, each weighted by its
 /// information (weighted_offsets about the result). NaN when it cannot be formed.
-inline std::pair<Eigen::Vector3d, Eigen::Vector3d> information_weighted_error(const std::vector<PoseOffset>& offsets, const std::vector<Matrix6d>& information,
-                                                                               int& count) {
+inline std::pair<Eigen::Vector3d, Eigen::Vector3d> information_weighted_error(const std::vector<PoseOffset>& offsets, const std::vector<Matrix6d>& information) {
   const WeightedOffsets weighted = weighted_offsets(offsets, information, false);
-  count = weighted.count;
   if (!weighted.ok) {
     const Eigen::Vector3d none = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     return {none, none};
@@ -231,13 +229,14 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> information_weighted_error(co
   return {variance.head<3>().cwiseSqrt(), variance.tail<3>().cwiseSqrt()};
 }
 
-/// d(PoseOffset) / d(delta) at delta = 0 for perturb_left(T, delta): the rotation moves by
-/// omega (in degrees) and the camera centre by -R^T v, delta = [omega, v].
+/// The left perturbation [omega, v] of T (perturb_left(T, delta)) that moves PoseOffset by a
+/// small d, to first order: omega = d_rotation in radians, v = -R d_centre (the camera centre
+/// -R^T t moves by -R^T v).
 template <class Scalar>
-Matrix6d offset_from_tangent(const Isometry3<Scalar>& T) {
+Matrix6d tangent_from_offset(const Isometry3<Scalar>& T) {
   Matrix6d M = Matrix6d::Zero();
-  M.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (180.0 / 3.14159265358979323846);
-  M.bottomRightCorner<3, 3>() = -T.linear().template cast<double>().transpose();
+  M.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (3.14159265358979323846 / 180.0);
+  M.bottomRightCorner<3, 3>() = -T.linear().template cast<double>();
   return M;
 }
 
@@ -250,10 +249,8 @@ Matrix6d edge_information(const std::vector<EdgeFrame<Scalar>>& frames, const Ca
   double cost = 0;
   int count = 0;
   EdgeAlignmentTerm<Scalar, Camera>(frames, camera, tau_px).accumulate(T.template cast<double>(), JtJ, JtWr, cost, count);
-  Matrix6d tangent_from_offset = Matrix6d::Zero();  // the inverse of offset_from_tangent(T)
-  tangent_from_offset.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (3.14159265358979323846 / 180.0);
-  tangent_from_offset.bottomRightCorner<3, 3>() = -T.linear().template cast<double>();
-  return tangent_from_offset.transpose() * JtJ * tangent_from_offset;
+  const Matrix6d M = tangent_from_offset(T);
+  return M.transpose() * JtJ * M;
 }
 
 }  // namespace detail
@@ -314,7 +311,7 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   // tilt against its height, 0.35 deg for a 0.11 deg error); the information-weighted one an
   // axis that a scene pins strongly but with its own bias (street scenes 0.8 deg off in the
   // roll they pin best: 0.23 deg for a 0.06 deg error).
-  const auto [weighted_rotation, weighted_centre] = detail::information_weighted_error(report.scene_edges, scene_information, edge_count);
+  const auto [weighted_rotation, weighted_centre] = detail::information_weighted_error(report.scene_edges, scene_information);
   const auto [plain_rotation, plain_centre] = detail::standard_error(report.scene_edges, edge_count);
   const auto smaller = [](const Eigen::Vector3d& weighted, const Eigen::Vector3d& plain) {
     return all_finite(weighted) ? weighted.cwiseMin(plain).eval() : plain;
