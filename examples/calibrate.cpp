@@ -702,6 +702,7 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
                 const std::optional<lcec::CalibrationError<double>>& error, double reading_seconds) {
   const Eigen::Quaterniond q(result.T_camera_lidar.linear());
   const auto [sigma_r, sigma_t] = sigmas(result.covariance);
+  const auto uncertainty = result.uncertainty();
   const lcec::StageTimings& t = result.timings;
   std::ostringstream j;
   j << "{\n  \"source\": " << json_string(source.description) << ",\n  \"status\": " << json_string(lcec::to_string(result.status))
@@ -709,6 +710,8 @@ void write_json(const std::string& path, const Source& source, const lcec::Calib
     << ",\n  \"quaternion_wxyz\": " << json_array(Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()))
     << ",\n  \"translation_m\": " << json_array(result.T_camera_lidar.translation())
     << ",\n  \"sigma\": {\"rotation_deg\": " << json_array(sigma_r) << ", \"translation_m\": " << json_array(sigma_t) << "}"
+    << ",\n  \"uncertainty\": {\"rotation_deg\": " << json_array(uncertainty.rotation_deg) << ", \"centre_m\": " << json_array(uncertainty.centre_m)
+    << ", \"from\": " << json_string(uncertainty.from_prior ? "prior" : "independent estimates") << "}"
     << ",\n  \"quality\": " << json_quality(result.quality)
     << ",\n  \"prior\": {\"rotation_deg\": " << json_number(result.prior.rotation_deg) << ", \"centre_m\": " << json_number(result.prior.centre_m) << "}"
     << ",\n  \"T_start\": " << json_matrix(result.T_start) << ",\n  \"T_coarse\": " << json_matrix(result.T_coarse)
@@ -748,6 +751,7 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
   const Eigen::Quaterniond q(result.T_camera_lidar.linear());
   const Eigen::Vector3d t = result.T_camera_lidar.translation();
   const auto [sigma_r, sigma_t] = sigmas(result.covariance);
+  const auto uncertainty = result.uncertainty();
   const lcec::StageTimings& s = result.timings;
   std::cout << std::fixed << "status: " << lcec::to_string(result.status) << (result.reason.empty() ? "" : " (" + result.reason + ")")
             << "\nT_camera_lidar:\n"
@@ -755,6 +759,9 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
             << " " << q.z() << "\ntranslation (m): " << t.x() << " " << t.y() << " " << t.z() << std::setprecision(4)
             << "\nprior: " << result.prior.rotation_deg << " deg / " << result.prior.centre_m << " m around the start"
             << "\nquality: " << lcec::to_string(result.quality.verdict) << (result.quality.reason.empty() ? "" : " (" + result.quality.reason + ")")
+            << "\n1-sigma: rotation " << uncertainty.rotation_deg.transpose() << " deg (camera x y z), camera centre "
+            << uncertainty.centre_m.transpose() << " m (cloud x y z), "
+            << (uncertainty.from_prior ? "the prior's (not vouched for)" : "from the independent estimates")
             << "\n1-sigma (independent estimates): rotation " << result.quality.sigma_rotation_deg.transpose()
             << " deg (camera x y z), camera centre " << result.quality.sigma_centre_m.transpose() << " m (cloud x y z)"
             << "\n1-sigma (joint cost curvature only): rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"

@@ -90,7 +90,7 @@ one() {  # one run: SET START ARGS...
   er=$(grep -oE "^e_r [0-9.]+" "$out/log" | cut -d' ' -f2)
   et=$(grep -oE "e_t [0-9.]+ m" "$out/log" | cut -d' ' -f2)
   e=$(grep -E "^error per axis" "$out/log" | grep -oE -e "$number" | head -n 6 | xargs)
-  s=$(grep -E "^1-sigma \(independent" "$out/log" | sed -E 's/^[^:]*://' | grep -oE -e "$number" | head -n 6 | xargs)
+  s=$(grep -E "^1-sigma: " "$out/log" | sed -E 's/^[^:]*://' | grep -oE -e "$number" | head -n 6 | xargs)
   printf 'run %-12s %-10s %-16s %-20s e_r %s e_t %s err %s sigma %s\n' "$set" "$start" "${st:-none}" "${vd:-none}" "${er:--}" "${et:--}" \
     "${e:-- - - - - -}" "${s:-- - - - - -}" | tee -a "$runs"
 }

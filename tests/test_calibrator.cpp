@@ -100,6 +100,11 @@ TEST_CASE("Calibrator: synthetic 64-beam street, 10 scenes, no initial guess") {
     CHECK(std::abs(real.rotation_deg(axis)) <= 3 * result.quality.sigma_rotation_deg(axis));
     CHECK(std::abs(real.centre_m(axis)) <= 3 * result.quality.sigma_centre_m(axis));
   }
+  // A success's uncertainty is the independent estimates' spread.
+  const auto uncertainty = result.uncertainty();
+  CHECK_FALSE(uncertainty.from_prior);
+  CHECK(uncertainty.rotation_deg == result.quality.sigma_rotation_deg);
+  CHECK(uncertainty.centre_m == result.quality.sigma_centre_m);
 }
 
 // Its own ctest entry (test_calibrator_float), so that ctest -j runs it beside the rest.
@@ -149,6 +154,20 @@ TEST_CASE("Calibrator: scans paired with other scenes' images give a pose it doe
   const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
   MESSAGE(std::string(lcec::to_string(result.status)) << " (" << result.reason << "): " << error.rotation_deg << " deg / " << error.translation_m << " m");
   CHECK_FALSE(result.ok());
+  // Not vouched for: its uncertainty is what the prior guarantees (3 sigma = the prior's
+  // 15 deg / 1.5 m plus the result's distance from its pose), or the scenes' spread where
+  // larger, and it covers the real error.
+  const auto uncertainty = result.uncertainty();
+  CHECK(uncertainty.from_prior);
+  const lcec::PoseOffset real = lcec::pose_offset(result.T_camera_lidar, sequence.T_camera_lidar);
+  for (int axis = 0; axis < 3; ++axis) {
+    CHECK(uncertainty.rotation_deg(axis) >= 5.0);
+    CHECK(uncertainty.centre_m(axis) >= 0.5);
+    if (std::isfinite(result.quality.sigma_rotation_deg(axis))) CHECK(uncertainty.rotation_deg(axis) >= result.quality.sigma_rotation_deg(axis));
+    if (std::isfinite(result.quality.sigma_centre_m(axis))) CHECK(uncertainty.centre_m(axis) >= result.quality.sigma_centre_m(axis));
+    CHECK(std::abs(real.rotation_deg(axis)) <= 3 * uncertainty.rotation_deg(axis));
+    CHECK(std::abs(real.centre_m(axis)) <= 3 * uncertainty.centre_m(axis));
+  }
 }
 
 TEST_CASE("Calibrator: without the coarse stage, a start 3 deg off is not reported success") {

@@ -100,7 +100,7 @@ struct CalibrationResult {
   /// Of the tangent [omega; v] (left perturbation) at T_camera_lidar, from the joint cost's
   /// curvature alone (for the depth-weighted G about 1.35x too small per axis on noise
   /// alone, and blind to bias: see LmResult::covariance); NaN when unknown.
-  /// quality.sigma_* is the honest per-axis uncertainty.
+  /// uncertainty() is the honest per-axis one.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Constant(std::numeric_limits<Scalar>::quiet_NaN());
   MountingPrior prior;                                          ///< the prior the search was sized by
   Isometry3<Scalar> T_start = Isometry3<Scalar>::Identity();   ///< where the search began (the prior's pose)
@@ -113,6 +113,40 @@ struct CalibrationResult {
   StageTimings timings;
   QualityReport quality;  ///< the truth-free verdict and per-axis 1-sigma (pipeline/quality.hpp)
   bool ok() const noexcept { return status == CalibrationStatus::success; }
+
+  /// The per-axis 1-sigma to use with T_camera_lidar.
+  struct Uncertainty {
+    Eigen::Vector3d rotation_deg;  ///< about the camera's x y z
+    Eigen::Vector3d centre_m;      ///< of the camera centre, in the cloud's frame
+    bool from_prior = true;        ///< from the prior (the status is not success), not the independent estimates'
+  };
+  /// For a success, quality.sigma_* (the spread of independent estimates). For any other
+  /// status, what the prior alone guarantees: the truth lies within its bounds of its pose,
+  /// the result at a distance d from that pose, so every per-axis error is at most bound + d;
+  /// sigma = (bound + d) / 3 per axis (rotation: geodesic degrees; centre: metres), or
+  /// quality.sigma_* where larger. A result the verdict does not vouch for is known only as
+  /// well as the prior: on the labelled runs of issue 13 the scenes of a wrong result often
+  /// agreed with each other, and their spread covered its error on few axes.
+  Uncertainty uncertainty() const {
+    Uncertainty u;
+    if (ok()) {
+      u.rotation_deg = quality.sigma_rotation_deg;
+      u.centre_m = quality.sigma_centre_m;
+      u.from_prior = false;
+      return u;
+    }
+    const auto at_least = [](const Eigen::Vector3d& measured, double floor) {
+      Eigen::Vector3d out = Eigen::Vector3d::Constant(floor);
+      for (int axis = 0; axis < 3; ++axis) {
+        if (measured(axis) > floor) out(axis) = measured(axis);  // NaN: the floor
+      }
+      return out;
+    };
+    const auto [angle, offset] = prior.distance(T_camera_lidar);
+    u.rotation_deg = at_least(quality.sigma_rotation_deg, (prior.rotation_deg + angle) / 3.0);
+    u.centre_m = at_least(quality.sigma_centre_m, (prior.centre_m + offset) / 3.0);
+    return u;
+  }
 };
 
 /// One progress message of solve(): `scene` is -1 for a message about all scenes.
