@@ -7,7 +7,8 @@
 /// (fixed seed). Times: std::chrono::steady_clock, median over 30 runs after one warm-up,
 /// single thread, workspaces reused (as the alignment does across frames and levels). Cases:
 ///   1. canny (Gaussian 5x5 sigma 1.2, 50/150, L1, 8 bins), and with the 5x5 median;
-///   2. the 8 oriented Euclidean DTs of that edge map; one plain DT of all edges;
+///   2. the 8 oriented Euclidean DTs of that edge map, exact and capped at 7 and 24 px (checked
+///      against min(exact, cap)); one plain DT of all edges;
 ///   3. the pyramid: 3 levels of (canny + 8 oriented DTs) + 2 downsample2;
 ///   4. with OpenCV: cv::GaussianBlur + cv::Canny on the 8-bit image, cv::distanceTransform
 ///      (DIST_L2, DIST_MASK_PRECISE) of the same all-edges map and of the 8 bin maps, with the
@@ -16,7 +17,8 @@
 /// Like for like: both sides start from the same edge map and run on one thread
 /// (cv::setNumThreads(1)); the OpenCV DT times include making its inputs from that map (the
 /// inverted all-edges map; the 8 bin maps), as lcec's DTs pick their edges themselves.
-/// Exit status 1 when the DTs disagree or the pyramid goal is missed, after printing everything.
+/// Exit status 1 when the DTs disagree (with OpenCV, or capped with exact) or the pyramid goal is
+/// missed, after printing everything.
 
 #include <algorithm>
 #include <chrono>
@@ -25,6 +27,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <sys/stat.h>
 #include <vector>
 
@@ -141,6 +144,17 @@ int main() {
   const double t_canny_median = median_ms(runs, [&] { lcec::canny(grey, median_options, edges_median, canny_ws); });
   lcec::canny(grey, options, edges, canny_ws);
   const double t_dt8 = median_ms(runs, [&] { lcec::oriented_distance_transforms(edges, dts, dt_ws); });
+  // Capped at 7 px (the miscalibration monitor's 14 px at half resolution) and at 24 px (the
+  // Calibrator's largest tau, 20 px, + 2 px of level 1): the same values below the cap.
+  std::vector<lcec::Image<float>> capped;
+  bool capped_ok = true;
+  std::vector<std::pair<int, double>> capped_ms;
+  for (const int cap : {7, 24}) {
+    capped_ms.emplace_back(cap, median_ms(runs, [&] { lcec::oriented_distance_transforms(edges, capped, dt_ws, cap); }));
+    for (std::size_t b = 0; b < dts.size(); ++b) {
+      for (std::size_t i = 0; i < dts[b].size(); ++i) capped_ok = capped_ok && capped[b].data()[i] == std::min(dts[b].data()[i], static_cast<float>(cap));
+    }
+  }
   lcec::Image<float> dt_all;
   const double t_dt1 = median_ms(runs, [&] { lcec::distance_transform(edges.edges, dt_all, dt_ws); });
 
@@ -161,6 +175,10 @@ int main() {
   std::printf("%-52s %10.3f %d edge pixels\n", "lcec canny (5x5 Gaussian, 50/150, L1, 8 bins)", t_canny, edges.count);
   std::printf("%-52s %10.3f %d edge pixels\n", "lcec canny + 5x5 median", t_canny_median, edges_median.count);
   std::printf("%-52s %10.3f %.3f ms per bin\n", "lcec 8 oriented DTs (exact EDT)", t_dt8, t_dt8 / 8);
+  for (const auto& [cap, ms] : capped_ms) {
+    std::printf("%-52s %10.3f %.2fx the exact ones; == min(exact, %d) at every pixel: %s\n",
+                ("lcec 8 oriented DTs capped at " + std::to_string(cap) + " px").c_str(), ms, t_dt8 / ms, cap, capped_ok ? "yes" : "NO");
+  }
   std::printf("%-52s %10.3f\n", "lcec 1 DT of all edges", t_dt1);
   std::printf("%-52s %10.3f levels %dx%d, %dx%d, %dx%d; edges %d/%d/%d\n", "lcec pyramid, 3 levels x (canny + 8 DTs) + downsample", t_pyramid,
               level_edges[0].edges.width(), level_edges[0].edges.height(), level_edges[1].edges.width(), level_edges[1].edges.height(),
@@ -252,5 +270,5 @@ int main() {
   const bool goal_met = t_pyramid <= 30;
   std::printf("goal: pyramid (3 levels, canny + 8 DTs) <= 30 ms per 1242x375 frame: %s (%.2f ms)\n", goal_met ? "MET" : "NOT MET", t_pyramid);
   if (!goal_met) std::printf("missed goal: pyramid <= 30 ms per frame\n");
-  return dt_ok && goal_met ? 0 : 1;
+  return dt_ok && capped_ok && goal_met ? 0 : 1;
 }
