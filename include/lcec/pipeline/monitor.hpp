@@ -71,7 +71,7 @@ struct MonitorOptions {
     o.global_search = false;
     o.tau_schedule_px = {10.0, 5.0, 3.0};
     o.iterations_per_tau = 15;
-    o.distance_cap_px = 14.0;  // the largest tau, 10, + 2 half-resolution pixels: exact, ~N x cheaper DTs
+    o.distance_cap_px = o.largest_tau_px() + 2 * o.coarsest_scale();  // the smallest exact cap: 10 + 2 half-resolution pixels
     return o;
   }();
   /// Where the LiDAR sits in the cloud's frame (MountingPrior::lidar_origin).

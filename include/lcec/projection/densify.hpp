@@ -62,9 +62,9 @@ inline void densify_in_place(Image<float>& depth, Image<float>* value, const Ima
   options.validate();
   const int w = depth.width(), h = depth.height();
   const double jump = options.max_relative_jump;
-  // Down every column at once, row by row (a column-by-column walk misses the cache on every
-  // pixel of a megapixel view): last[x] is column x's latest valid row. A fill writes only
-  // between two valid pixels, so each column's result is that of its own top-down walk.
+  // Down every column at once, row by row (the order the images are stored in): last[x] is
+  // column x's latest valid row. A fill writes only between two valid pixels, so each
+  // column's result is that of its own top-down walk.
   std::vector<int> last(static_cast<std::size_t>(w), -1);
   for (int y = 0; y < h; ++y) {
     const std::int32_t* valid = index.row(y);
@@ -97,7 +97,7 @@ inline void densify_in_place(Image<float>& depth, Image<float>* value, const Ima
     for (int x = 1; x + 1 < w; ++x) {
       if (depth(x, y) > 0) continue;
       const float dl = depth(x - 1, y), dr = depth(x + 1, y);
-      if (dl > 0 && dr > 0 && depth_compatible(dl, dr, jump)) fills.push_back(y * w + x);  // the first test is cheap and rejects most
+      if (depth_compatible(dl, dr, jump)) fills.push_back(y * w + x);
     }
   }
   for (const std::int32_t p : fills) {

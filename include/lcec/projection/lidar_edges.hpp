@@ -104,8 +104,8 @@ namespace detail {
 
 /// The automatic max_horizontal_gap_px (first) and max_vertical_gap_px (second): 1.5 x the
 /// median run of empty pixels between consecutive points of a row (column) of the index map
-/// — the scan's azimuth (beam) step in pixels —, >= 2. Both from one row-major pass (walking
-/// a megapixel map down its columns misses the cache on every pixel).
+/// — the scan's azimuth (beam) step in pixels —, >= 2. Both from one pass over the map, row
+/// by row (the order it is stored in).
 inline std::pair<int, int> automatic_gaps(const Image<std::int32_t>& index) {
   // Each median (of the runs < 64) from a histogram: the element of rank count / 2.
   std::array<std::size_t, 64> row_runs{}, column_runs{};
@@ -190,7 +190,7 @@ std::vector<EdgePoint<Scalar>> lidar_edge_points(const VirtualView<Scalar>& view
   }
   if (options.vertical_jumps) {
     const int max_vertical_gap = options.max_vertical_gap_px >= 0 ? options.max_vertical_gap_px : gaps.second;
-    // Every column at once, row by row (cache-friendly; see automatic_gaps). Each column's
+    // Every column at once, row by row (as automatic_gaps). Each column's
     // jumps come in the same order as from its own walk, which is all the stable sort below
     // needs: a pixel's jumps are all of its own column.
     std::vector<int> previous(static_cast<std::size_t>(w), -1);  // last filled row of each column
