@@ -44,7 +44,7 @@ function(lcec_add_test_entry entry executable)
   set_tests_properties(${entry} PROPERTIES SKIP_RETURN_CODE ${lcec_skip_exit_code})
 endfunction()
 
-foreach(name test_se3 test_symmetric_eigen test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp)
+foreach(name test_se3 test_symmetric_eigen test_metrics test_camera test_image test_point_traits test_robust_cost test_gauss_newton test_p3p test_pnp test_fisheye)
   lcec_add_test(${name} lcec::lcec)
 endforeach()
 

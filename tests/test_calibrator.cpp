@@ -13,6 +13,7 @@
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/fisheye.hpp"
 #include "lcec/core/metrics.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/random.hpp"
@@ -50,6 +51,18 @@ lcec::CalibrationResult<double> calibrate(const lcec::sim::StreetSequence& seque
   }
   return calibrator.solve();
 }
+
+/// A camera type of the test's own: the concept's members only, forwarding to a pinhole.
+struct OwnCamera {
+  using scalar = double;
+  lcec::PinholeCamerad inner;
+  int width() const { return inner.width(); }
+  int height() const { return inner.height(); }
+  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv) const { return inner.project(p, uv); }
+  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv, Eigen::Matrix<double, 2, 3>& J) const { return inner.project(p, uv, J); }
+  Eigen::Vector3d unproject(const Eigen::Vector2d& uv) const { return inner.unproject(uv); }
+  bool in_image(const Eigen::Vector2d& uv) const { return inner.in_image(uv); }
+};
 
 bool same_bits(const lcec::Isometry3d& a, const lcec::Isometry3d& b) {
   for (int i = 0; i < 16; ++i) {
@@ -129,6 +142,69 @@ TEST_CASE("Calibrator<float>: synthetic 64-beam street, 10 scenes, no initial gu
     CHECK(std::abs(real.rotation_deg(axis)) <= 3 * result.quality.sigma_rotation_deg(axis));
     CHECK(std::abs(real.centre_m(axis)) <= 3 * result.quality.sigma_centre_m(axis));
   }
+}
+
+TEST_CASE("Calibrator: a camera type of its own is calibrated through its pinhole view, as the pinhole itself") {
+  // Three scenes around a guess 1 deg / 0.1 m off, as the working-resolution case below.
+  const lcec::sim::StreetSequence& sequence = street_64();
+  lcec::Random random(5);
+  lcec::CalibrationOptions options;
+  options.prior = lcec::MountingPrior{lcec::perturbed_pose(sequence.T_camera_lidar, 1.0, 0.1, random), 3.0, 0.3};
+  lcec::Calibrator<double> pinhole(sequence.camera, options);
+  lcec::Calibrator<double, lcec::GraphSegmenter, lcec::NoDepthEstimator, OwnCamera> own(OwnCamera{sequence.camera}, options);
+  // The view of an undistorted pinhole is the pinhole (to rounding).
+  const lcec::PinholeCamerad& view = own.working_camera();
+  REQUIRE(view.width() == sequence.camera.width());
+  REQUIRE(view.height() == sequence.camera.height());
+  CHECK(view.fx() == doctest::Approx(sequence.camera.fx()).epsilon(1e-12));
+  CHECK(view.cx() == doctest::Approx(sequence.camera.cx()).epsilon(1e-9));
+  CHECK(view.cy() == doctest::Approx(sequence.camera.cy()).epsilon(1e-9));
+  for (int t = 0; t < 3; ++t) {
+    pinhole.add_scene(sequence.scenes[t].cloud, sequence.scenes[t].image);
+    own.add_scene(sequence.scenes[t].cloud, sequence.scenes[t].image);
+  }
+  const lcec::CalibrationResult<double> a = pinhole.solve(), b = own.solve();
+  REQUIRE_MESSAGE(a.ok(), std::string(lcec::to_string(a.status)) << ": " << a.reason);
+  REQUIRE_MESSAGE(b.ok(), std::string(lcec::to_string(b.status)) << ": " << b.reason);
+  const lcec::CalibrationError between = lcec::calibration_error(b.T_camera_lidar, a.T_camera_lidar);
+  const lcec::CalibrationError error = lcec::calibration_error(b.T_camera_lidar, sequence.T_camera_lidar);
+  MESSAGE("own camera: " << error.rotation_deg << " deg / " << error.translation_m << " m; " << between.rotation_deg << " deg / "
+                         << between.translation_m << " m from the pinhole's result");
+  CHECK(between.rotation_deg <= 1e-3);
+  CHECK(between.translation_m <= 1e-4);
+  CHECK(error.rotation_deg <= 0.15);
+  CHECK(error.translation_m <= 0.04);
+}
+
+TEST_CASE("Calibrator<KannalaBrandtCamera>: the 190 deg fisheye rig, calibrated through its pinhole view") {
+  lcec::sim::StreetOptions street;
+  street.scenes = 3;
+  street.supersample = 1;
+  lcec::sim::fisheye_rig().apply(street);
+  const lcec::sim::StreetSequence sequence = lcec::sim::make_street_sequence(street);
+  REQUIRE(sequence.fisheye);
+  lcec::Random random(7);
+  lcec::CalibrationOptions options;
+  options.prior = lcec::MountingPrior{lcec::perturbed_pose(sequence.T_camera_lidar, 1.0, 0.1, random), 3.0, 0.3};
+  lcec::Calibrator<double, lcec::GraphSegmenter, lcec::NoDepthEstimator, lcec::KannalaBrandtCamerad> calibrator(*sequence.fisheye, options);
+  // The default 100 deg view at the fisheye's own focal length on the axis.
+  const lcec::PinholeCamerad& view = calibrator.working_camera();
+  CHECK(view.fx() == doctest::Approx(sequence.fisheye->fx()));
+  CHECK(view.width() == static_cast<int>(2 * std::tan(50.0 * EIGEN_PI / 180.0) * sequence.fisheye->fx()));
+  CHECK_FALSE(view.has_distortion());
+  CHECK_THROWS_WITH_AS(calibrator.add_scene(sequence.scenes[0].cloud, lcec::Image<lcec::Rgb8>(1280, 720)),
+                       doctest::Contains("scene 0: image is 1280x720 but the camera is 1280x960"), lcec::InvalidArgument);
+  for (const auto& scene : sequence.scenes) calibrator.add_scene(scene.cloud, scene.image);
+  const lcec::CalibrationResult<double> result = calibrator.solve();
+  REQUIRE_MESSAGE(result.ok(), std::string(lcec::to_string(result.status)) << ": " << result.reason);
+  const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
+  MESSAGE("fisheye, 3 scenes: " << error.rotation_deg << " deg / " << error.translation_m << " m");
+  // Measured 0.32 deg / 0.057 m: three scenes of a camera with 44 % of KITTI's focal length.
+  // The bound is the labelled runs' "right" (issue 13); a wrong view mapping costs degrees.
+  // With 10 scenes from no guess (lcec-calibrate --rig fisheye, seeds 3-7) the errors are
+  // those of a pinhole rendered at the view directly (0.09-0.14 deg / 0.03-0.06 m).
+  CHECK(error.rotation_deg <= 0.5);
+  CHECK(error.translation_m <= 0.1);
 }
 
 TEST_CASE("Calibrator: bit-identical at 1 and 2 threads") {

@@ -165,6 +165,9 @@ inline void edge_pca(const std::vector<Eigen::Vector2d>& uv, std::size_t self, c
 template <class Cloud, class Camera>
 LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera& camera, const Isometry3<typename Camera::scalar>& T_view_lidar,
                                                 const LidarEdgeOptions& options, Renderer<typename Camera::scalar>& renderer) {
+  static_assert(detail::is_pinhole_camera<Camera>::value,
+                "lidar_edges renders the scan in the camera enlarged by a margin, which needs a PinholeCamera; for another model "
+                "use the pinhole view of projection/pinhole_view.hpp (as the Calibrator does)");
   using Scalar = typename Camera::scalar;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
@@ -289,8 +292,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
 }
 
 /// Edge points of one scan seen from T_view_lidar (the front-facing rotation, or an initial
-/// guess) with `camera` enlarged by margin_px; see the file comment. `Camera` needs `scalar`,
-/// fx(), fy(), cx(), cy(), width(), height() (PinholeCamera). Throws InvalidArgument for bad
+/// guess) with `camera` (a PinholeCamera) enlarged by margin_px; see the file comment. Throws InvalidArgument for bad
 /// options, an empty cloud, a non-finite point or transform (from render()).
 template <class Cloud, class Camera>
 LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera& camera, const Isometry3<typename Camera::scalar>& T_view_lidar,

@@ -1,16 +1,21 @@
 #pragma once
 /// \file
-/// Camera models. The stages are templated on the camera type, so another model (a
-/// fisheye, say) only has to provide the same members as `PinholeCamera`:
+/// Camera models. The stages are templated on the camera type, so another model
+/// (KannalaBrandtCamera in core/fisheye.hpp, or one of yours) has to provide these members:
 ///
 ///   using scalar;                                   // float or double
 ///   int width() const; int height() const;          // image size in pixels
 ///   bool project(const Vec3& p_camera, Vec2& uv) const;                  // false: not imaged
 ///   bool project(const Vec3& p_camera, Vec2& uv, Mat23& J_uv_p) const;   // + Jacobian
-///   Vec3 unproject(const Vec2& uv) const;           // ray with z = 1 through pixel uv
+///   Vec3 unproject(const Vec2& uv) const;           // a ray through pixel uv; NaN: none
 ///   bool in_image(const Vec2& uv) const;            // uv inside [-0.5, size - 0.5)
 ///
-/// `is_camera_model_v<C>` checks this at compile time. Optional:
+/// PinholeCamera's rays have z = 1; a model that images rays at or beyond 90 degrees from
+/// its axis returns unit rays. `is_camera_model_v<C>` checks this at compile time. It is all
+/// the Calibrator needs: a model other than PinholeCamera is calibrated through a pinhole view
+/// of it (projection/pinhole_view.hpp). Of the single stages, the LiDAR edge extraction
+/// (alignment/lidar_edges.hpp) and the edge alignment built on it need a PinholeCamera; the
+/// others take any model. Optional:
 ///
 ///   C with_focal_scale(Scalar s) const;             // focal lengths times s, the rest kept
 ///
@@ -106,6 +111,23 @@ struct RadTanDistortion {
   }
 };
 
+namespace detail {
+
+/// uv inside [-0.5, width - 0.5) x [-0.5, height - 0.5): on the image (see the top).
+template <class Scalar>
+bool inside_image(const Eigen::Matrix<Scalar, 2, 1>& uv, int width, int height) noexcept {
+  return uv.x() >= Scalar(-0.5) && uv.y() >= Scalar(-0.5) && uv.x() < Scalar(width) - Scalar(0.5) && uv.y() < Scalar(height) - Scalar(0.5);
+}
+
+/// A principal-point coordinate after resampling its axis by `scale`, pixel centres kept
+/// (c' + 0.5 = (c + 0.5) scale).
+template <class Scalar>
+Scalar resampled_coordinate(Scalar c, Scalar scale) noexcept {
+  return (c + Scalar(0.5)) * scale - Scalar(0.5);
+}
+
+}  // namespace detail
+
 /// Pinhole camera with optional radial-tangential distortion (all zero: none).
 template <class Scalar>
 class PinholeCamera {
@@ -166,7 +188,7 @@ class PinholeCamera {
   PinholeCamera scaled(Scalar factor) const {
     if (!(factor > 0)) throw InvalidArgument("PinholeCamera::scaled: factor must be > 0");
     const auto scale_size = [factor](int n) { return std::max(1, static_cast<int>(std::lround(static_cast<double>(n * factor)))); };
-    return PinholeCamera(fx_ * factor, fy_ * factor, (cx_ + Scalar(0.5)) * factor - Scalar(0.5), (cy_ + Scalar(0.5)) * factor - Scalar(0.5),
+    return PinholeCamera(fx_ * factor, fy_ * factor, detail::resampled_coordinate(cx_, factor), detail::resampled_coordinate(cy_, factor),
                          scale_size(width_), scale_size(height_), distortion_);
   }
 
@@ -175,14 +197,12 @@ class PinholeCamera {
   PinholeCamera resized(int width, int height) const {
     if (width < 1 || height < 1) throw InvalidArgument("PinholeCamera::resized: size must be positive");
     const Scalar sx = static_cast<Scalar>(width) / static_cast<Scalar>(width_), sy = static_cast<Scalar>(height) / static_cast<Scalar>(height_);
-    return PinholeCamera(fx_ * sx, fy_ * sy, (cx_ + Scalar(0.5)) * sx - Scalar(0.5), (cy_ + Scalar(0.5)) * sy - Scalar(0.5), width, height,
+    return PinholeCamera(fx_ * sx, fy_ * sy, detail::resampled_coordinate(cx_, sx), detail::resampled_coordinate(cy_, sy), width, height,
                          distortion_);
   }
 
   /// True when uv lies on the image (pixel centres 0..width-1 with half-pixel borders).
-  bool in_image(const Vec2& uv) const noexcept {
-    return uv.x() >= Scalar(-0.5) && uv.y() >= Scalar(-0.5) && uv.x() < Scalar(width_) - Scalar(0.5) && uv.y() < Scalar(height_) - Scalar(0.5);
-  }
+  bool in_image(const Vec2& uv) const noexcept { return detail::inside_image(uv, width_, height_); }
 
   /// Pixel of a camera-frame point. Returns false (uv untouched) when the point is not
   /// imaged: behind or too close to the camera, or beyond the distortion's valid radius.
@@ -287,6 +307,37 @@ struct is_camera_model<
           std::is_same_v<bool, decltype(std::declval<const C&>().project(std::declval<const Eigen::Matrix<typename C::scalar, 3, 1>&>(),
                                                                            std::declval<Eigen::Matrix<typename C::scalar, 2, 1>&>(),
                                                                            std::declval<Eigen::Matrix<typename C::scalar, 2, 3>&>()))>> {};
+
+template <class C>
+struct is_pinhole_camera : std::false_type {};
+template <class S>
+struct is_pinhole_camera<PinholeCamera<S>> : std::true_type {};
+
+/// d uv / d(x / z, y / z) on the optical axis: a model's focal lengths in pixels (fx, fy
+/// exactly for PinholeCamera, with or without distortion). False when the model does not
+/// image its axis or its Jacobian there is not a positive diagonal.
+template <class Camera>
+bool try_axis_focal_lengths(const Camera& camera, Eigen::Matrix<typename Camera::scalar, 2, 1>& focal) {
+  using Scalar = typename Camera::scalar;
+  Eigen::Matrix<Scalar, 2, 1> uv;
+  Eigen::Matrix<Scalar, 2, 3> J;
+  if (!camera.project(Eigen::Matrix<Scalar, 3, 1>(0, 0, 1), uv, J) || !(J(0, 0) > 0) || !(J(1, 1) > 0) ||
+      !std::isfinite(static_cast<double>(J(0, 0))) || !std::isfinite(static_cast<double>(J(1, 1)))) {
+    return false;
+  }
+  focal = {J(0, 0), J(1, 1)};
+  return true;
+}
+
+/// try_axis_focal_lengths, throwing InvalidArgument naming `caller` where it is false.
+template <class Camera>
+Eigen::Matrix<typename Camera::scalar, 2, 1> axis_focal_lengths(const Camera& camera, const char* caller) {
+  Eigen::Matrix<typename Camera::scalar, 2, 1> focal;
+  if (!try_axis_focal_lengths(camera, focal)) {
+    throw InvalidArgument(std::string(caller) + ": the camera model's Jacobian on its optical axis is not a positive diagonal");
+  }
+  return focal;
+}
 
 template <class C, class = void>
 struct has_focal_scale : std::false_type {};

@@ -16,6 +16,7 @@
 #include "lcec/pipeline/prior.hpp"
 #include "lcec/pipeline/quality.hpp"
 #include "lcec/pose/multi_scene.hpp"
+#include "lcec/projection/pinhole_view.hpp"
 
 namespace lcec {
 
@@ -52,6 +53,10 @@ struct CalibrationOptions {
   /// brought to about that scale (working_size()).
   int working_max_side = 1280;
   long working_max_pixels = 600000;
+  /// For camera models other than PinholeCamera (a fisheye, a model of your own), the
+  /// image-side stages run on a distortion-free pinhole view of the camera (make_pinhole_view)
+  /// brought to the working resolution above; this sizes the view.
+  PinholeViewOptions pinhole_view{};
   DiscriminatorOptions discriminator{};
   CoarseStage coarse = CoarseStage::global_search;
   EdgeAlignmentOptions edges{};
@@ -81,6 +86,7 @@ struct CalibrationOptions {
     if (working_max_pixels != 0 && working_max_pixels < 64 * 64) {
       throw InvalidArgument("CalibrationOptions::working_max_pixels must be 0 (no limit) or >= 4096, got " + std::to_string(working_max_pixels));
     }
+    pinhole_view.validate();
     discriminator.validate();
     edges.validate();
     matching.validate();

@@ -33,20 +33,11 @@
 #include "lcec/pose/multi_scene.hpp"
 #include "lcec/projection/ground.hpp"
 #include "lcec/projection/layout.hpp"
+#include "lcec/projection/pinhole_view.hpp"
 #include "lcec/segmentation/concepts.hpp"
 #include "lcec/segmentation/graph_segmenter.hpp"
 
 namespace lcec {
-
-namespace detail {
-
-/// Whether a camera model can be resized to a working resolution (PinholeCamera::resized).
-template <class Camera, class = void>
-struct has_resized : std::false_type {};
-template <class Camera>
-struct has_resized<Camera, std::void_t<decltype(std::declval<const Camera&>().resized(1, 1))>> : std::true_type {};
-
-}  // namespace detail
 
 enum class CalibrationStatus {
   success,
@@ -192,7 +183,11 @@ CalibrationResult<Scalar> solve_calibration(const std::vector<CalibrationScene<S
 ///   for (...) calibrator.add_scene(cloud, image);
 ///   const CalibrationResult<double> result = calibrator.solve();
 /// `Segmenter` and `DepthEstimator` follow segmentation/concepts.hpp; without a depth
-/// estimator the spatial pathway is off. solve() calls the segmenter, the depth estimator and
+/// estimator the spatial pathway is off. `Camera` is any model of core/camera.hpp: a
+/// PinholeCamera is used as it is (its distortion modelled in every stage), any other model
+/// (KannalaBrandtCamera, a model of your own) through a pinhole view of it
+/// (CalibrationOptions::pinhole_view), with the same optical centre and axes, so the result is
+/// the camera's own extrinsic either way. solve() calls the segmenter, the depth estimator and
 /// the camera model from worker threads, several at once (scenes and views run in parallel):
 /// they must be safe to call concurrently. With CalibrationOptions::num_threads = 1 they are
 /// called from the thread calling solve() only.
@@ -200,27 +195,29 @@ template <class Scalar = double, class Segmenter = GraphSegmenter, class DepthEs
           class Camera = PinholeCamera<Scalar>>
 class Calibrator {
   static_assert(std::is_same_v<typename Camera::scalar, Scalar>, "Calibrator: Camera::scalar must be the Calibrator's Scalar");
+  static constexpr bool kPinhole = std::is_same_v<Camera, PinholeCamera<Scalar>>;
 
  public:
   using Progress = std::function<void(const CalibrationProgress&)>;
+  /// The model of the image-side stages (see working_camera()).
+  using WorkingCamera = PinholeCamera<Scalar>;
 
   explicit Calibrator(const Camera& camera, const CalibrationOptions& options = {}, Segmenter segmenter = {},
                       DepthEstimator depth_estimator = {})
-      : camera_(camera), working_camera_(camera), options_(options), segmenter_(std::move(segmenter)), depth_estimator_(std::move(depth_estimator)) {
+      : camera_(camera), options_(options), segmenter_(std::move(segmenter)), depth_estimator_(std::move(depth_estimator)) {
     check_camera_model<Camera>();
     check_segmenter<Segmenter>();
     check_depth_estimator<DepthEstimator>();
     options_.validate();
-    const WorkingSize working = working_size(camera.width(), camera.height(), options_);
-    if (working.width != camera.width() || working.height != camera.height()) {
-      if constexpr (detail::has_resized<Camera>::value) {
-        working_camera_ = camera.resized(working.width, working.height);
-      } else {
-        throw InvalidArgument("Calibrator: the camera model has no resized(width, height), so its " + std::to_string(camera.width()) + "x" +
-                              std::to_string(camera.height()) + " images cannot be brought to the working resolution " +
-                              std::to_string(working.width) + "x" + std::to_string(working.height) +
-                              "; set CalibrationOptions::working_max_side and working_max_pixels = 0");
-      }
+    if constexpr (kPinhole) {
+      working_camera_ = camera;
+    } else {
+      view_ = make_pinhole_view(camera, options_.pinhole_view);
+      working_camera_ = view_->camera;
+    }
+    const WorkingSize working = working_size(working_camera_.width(), working_camera_.height(), options_);
+    if (working.width != working_camera_.width() || working.height != working_camera_.height()) {
+      working_camera_ = working_camera_.resized(working.width, working.height);
     }
   }
 
@@ -248,8 +245,9 @@ class Calibrator {
   std::size_t size() const noexcept { return scenes_.size(); }
   const CalibrationOptions& options() const noexcept { return options_; }
   const Camera& camera() const noexcept { return camera_; }
-  /// The camera of the image-side stages: camera() resized to working_size() of the options.
-  const Camera& working_camera() const noexcept { return working_camera_; }
+  /// The camera of the image-side stages: camera() (or, for other models than PinholeCamera,
+  /// its pinhole view) resized to working_size() of the options.
+  const WorkingCamera& working_camera() const noexcept { return working_camera_; }
 
   /// Runs every stage over the scenes added so far. Never throws for data it cannot
   /// calibrate: the status and reason say which stage gave up and why.
@@ -275,9 +273,10 @@ class Calibrator {
     if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
     detail::check_image_size(image, camera_, name.c_str());
     if (guess && !all_finite(guess->matrix())) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
-    scene.image = image.width() == working_camera_.width() && image.height() == working_camera_.height()
-                      ? image
-                      : resize_area(image, working_camera_.width(), working_camera_.height());
+    scene.image = view_ ? resample(image, *view_) : image;
+    if (scene.image.width() != working_camera_.width() || scene.image.height() != working_camera_.height()) {
+      scene.image = resize_area(scene.image, working_camera_.width(), working_camera_.height());
+    }
     scene.initial_guess = guess;
     scenes_.push_back(std::move(scene));
     SceneReport<Scalar> report;
@@ -288,7 +287,8 @@ class Calibrator {
   }
 
   Camera camera_;
-  Camera working_camera_;
+  std::optional<PinholeView<Scalar>> view_;  // models other than PinholeCamera
+  WorkingCamera working_camera_;
   CalibrationOptions options_;
   Segmenter segmenter_;
   DepthEstimator depth_estimator_;

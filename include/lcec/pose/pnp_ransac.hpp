@@ -163,8 +163,13 @@ class PnpEstimator {
 /// Estimates T_camera_lidar from 3D LiDAR points and the pixels (distorted, as measured)
 /// where `camera` sees them. Hypotheses are scored by `scorer` (MSAC by default; see the
 /// Scorer contract in lcec/pose/ransac.hpp). Throws InvalidArgument when the two sizes
-/// differ; every other failure (too few points, NaN, degenerate geometry, no consensus) is
-/// reported in the result's `reason`.
+/// differ; every other failure (too few points, NaN, degenerate geometry, no consensus, a
+/// pixel whose ray is at or beyond 90 degrees from the axis) is reported in the result's
+/// `reason`. Residuals, thresholds and inlier_rms_px are measured on the normalised plane
+/// z = 1 scaled by the camera's focal lengths on its axis: the camera's own pixels for
+/// PinholeCamera up to its distortion, but for a fisheye the pixels of its pinhole view,
+/// which stretch the periphery (about 36x radially at 80 degrees for a 190 degree lens), so
+/// far-off-axis correspondences there need a wider inlier threshold.
 template <class Camera, class Scorer = MsacScorer>
 PnpRansacResult<typename Camera::scalar> solve_pnp_ransac(const std::vector<Eigen::Matrix<typename Camera::scalar, 3, 1>>& points_lidar,
                                                           const std::vector<Eigen::Matrix<typename Camera::scalar, 2, 1>>& pixels,
@@ -195,10 +200,20 @@ PnpRansacResult<typename Camera::scalar> solve_pnp_ransac(const std::vector<Eige
       result.reason = "pixel " + std::to_string(i) + " cannot be undistorted by the camera model";
       return result;
     }
-    normalized.emplace_back(ray.x(), ray.y());
+    if (!(ray.z() > 0)) {  // the estimator works on the normalised plane z = 1
+      result.reason = "pixel " + std::to_string(i) + " sees a ray at or beyond 90 degrees from the optical axis";
+      return result;
+    }
+    normalized.emplace_back(ray.x() / ray.z(), ray.y() / ray.z());
   }
 
-  const detail::PnpEstimator<S> estimator(points_lidar, std::move(normalized), camera.fx(), camera.fy(), options.local_refit_iterations);
+  // Pixel thresholds become normalised ones through the focal lengths on the axis.
+  Vec2 focal;
+  if (!detail::try_axis_focal_lengths(camera, focal)) {
+    result.reason = "the camera model's Jacobian on its optical axis is not a positive diagonal";
+    return result;
+  }
+  const detail::PnpEstimator<S> estimator(points_lidar, std::move(normalized), focal.x(), focal.y(), options.local_refit_iterations);
   const RansacReport<Isometry3<S>> report = ransac(estimator, options.ransac, scorer);
   result.iterations = report.iterations;
   if (!report.ok()) {

@@ -211,14 +211,32 @@ inline int view_count(const ViewCountOptions& options, const ViewCountInputs& in
   throw InvalidArgument("view_count: unknown ViewCountStrategy");
 }
 
-/// Horizontal field of view (degrees) of a camera: 2 atan(width / (2 fx)). Needs fx() and
-/// width() (PinholeCamera has them).
+/// Horizontal field of view (degrees) of a camera. PinholeCamera: 2 atan(width / (2 fx)).
+/// Other models: the angle between the rays through the left and right image borders on the
+/// row of the principal point (a fisheye's can exceed 180). Throws InvalidArgument when the
+/// model does not image its axis or a border ray.
 template <class Camera>
 double camera_horizontal_fov_deg(const Camera& camera) {
   check_camera_model<Camera>();
-  const double fx = static_cast<double>(camera.fx());
-  if (!std::isfinite(fx) || !(fx > 0)) throw InvalidArgument("camera_horizontal_fov_deg: fx must be finite and > 0");
-  return 2.0 * std::atan(static_cast<double>(camera.width()) / (2.0 * fx)) * 180.0 / 3.14159265358979323846;
+  constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+  if constexpr (detail::is_pinhole_camera<Camera>::value) {
+    const double fx = static_cast<double>(camera.fx());
+    if (!std::isfinite(fx) || !(fx > 0)) throw InvalidArgument("camera_horizontal_fov_deg: fx must be finite and > 0");
+    return 2.0 * std::atan(static_cast<double>(camera.width()) / (2.0 * fx)) * kDegrees;
+  } else {
+    using Scalar = typename Camera::scalar;
+    using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+    Vec2 centre;
+    if (!camera.project(Eigen::Matrix<Scalar, 3, 1>(0, 0, 1), centre)) {
+      throw InvalidArgument("camera_horizontal_fov_deg: the camera model does not image its optical axis");
+    }
+    const auto azimuth = [&](double u) {
+      const Eigen::Matrix<Scalar, 3, 1> ray = camera.unproject(Vec2(static_cast<Scalar>(u), centre.y()));
+      if (!all_finite(ray)) throw InvalidArgument("camera_horizontal_fov_deg: the camera model images no ray at the image border");
+      return std::atan2(static_cast<double>(ray.x()), static_cast<double>(ray.z()));
+    };
+    return (azimuth(camera.width() - 0.5) - azimuth(-0.5)) * kDegrees;
+  }
 }
 
 /// Horizontal (azimuth) coverage of a cloud in degrees, in (0, 360]: about 360 for a spinning

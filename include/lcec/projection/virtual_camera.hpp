@@ -90,10 +90,6 @@ using VirtualViewd = VirtualView<double>;
 using VirtualViewf = VirtualView<float>;
 
 namespace detail {
-template <class C>
-struct is_pinhole_camera : std::false_type {};
-template <class S>
-struct is_pinhole_camera<PinholeCamera<S>> : std::true_type {};
 
 // A hint only: no effect on results.
 template <class T>

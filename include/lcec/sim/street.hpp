@@ -20,10 +20,12 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
+#include "lcec/core/fisheye.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/finite.hpp"
 #include "lcec/core/image.hpp"
@@ -604,6 +606,8 @@ struct StreetOptions {
   std::uint64_t seed = 0;
   LidarModel lidar = LidarModel::hdl64();
   PinholeCamerad camera = kitti_like_camera();
+  /// When set, the images are rendered through this fisheye instead of `camera`.
+  std::optional<KannalaBrandtCamerad> fisheye;
   Isometry3d T_camera_lidar = default_T_camera_lidar();
   /// The frame the clouds are given in: points are written as T_cloud_lidar * p_lidar, and the
   /// sequence's truth is then T_camera_lidar * T_cloud_lidar^-1 (identity: the LiDAR's own
@@ -644,8 +648,8 @@ struct StreetOptions {
   }
 };
 
-/// One scene: the LiDAR scan (LiDAR frame), the camera image and its camera-frame depth
-/// (0 where the sky is seen), the pose. labels[k] and rings[k] are the surface and the beam
+/// One scene: the LiDAR scan (LiDAR frame), the camera image and its camera-frame depth z
+/// (0 where the sky is seen, and for a fisheye's rays at or beyond 90 degrees), the pose. labels[k] and rings[k] are the surface and the beam
 /// index of cloud[k].
 struct SimScene {
   std::vector<PointXYZI> cloud;
@@ -658,6 +662,7 @@ struct SimScene {
 
 struct StreetSequence {
   PinholeCamerad camera;
+  std::optional<KannalaBrandtCamerad> fisheye;  ///< the images' camera when set (StreetOptions::fisheye)
   /// The truth a calibration of these clouds must find: camera from the clouds' frame
   /// (StreetOptions::T_camera_lidar * T_cloud_lidar^-1).
   Isometry3d T_camera_lidar = Isometry3d::Identity();
@@ -706,12 +711,13 @@ inline void scan_lidar(const StreetWorld& world, const Isometry3d& T_world_lidar
   }
 }
 
-/// The camera image and depth at T_world_camera = T_world_lidar * T_camera_lidar^-1.
-/// Colour = albedo * tint * (ambient + Lambertian sun) + Gaussian noise; a bright vertical
-/// gradient where the sky is seen.
-inline void render_camera(const StreetWorld& world, const Isometry3d& T_world_lidar, const StreetOptions& options, std::uint64_t noise_seed,
-                          SimScene& scene) {
-  const PinholeCamerad& camera = options.camera;
+namespace detail {
+
+/// render_camera through `camera` (any model of core/camera.hpp). Pixels that see no ray (a
+/// fisheye's corners beyond its image circle) are black.
+template <class Camera>
+void render_camera_through(const Camera& camera, const StreetWorld& world, const Isometry3d& T_world_lidar, const StreetOptions& options,
+                           std::uint64_t noise_seed, SimScene& scene) {
   const Isometry3d T_world_camera = T_world_lidar * options.T_camera_lidar.inverse();
   const Eigen::Matrix3d R = T_world_camera.linear();
   const Eigen::Vector3d o = T_world_camera.translation();
@@ -734,23 +740,46 @@ inline void render_camera(const StreetWorld& world, const Isometry3d& T_world_li
   };
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
+      const Eigen::Vector3d ray = camera.unproject(Eigen::Vector2d(u, v));
+      if (!all_finite(ray)) continue;  // outside the image circle: black, no depth
       Hit centre;
-      Eigen::Vector3d colour = shade(R * camera.unproject(Eigen::Vector2d(u, v)), centre);
+      Eigen::Vector3d colour = shade(R * ray, centre);
       if (n > 1) {
-        colour.setZero();
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
         Hit sub;
-        for (int j = 0; j < n; ++j)
-          for (int i = 0; i < n; ++i) colour += shade(R * camera.unproject(Eigen::Vector2d(u + (i + 0.5) / n - 0.5, v + (j + 0.5) / n - 0.5)), sub);
-        colour /= n * n;
+        int rays = 0;
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < n; ++i) {
+            const Eigen::Vector3d sub_ray = camera.unproject(Eigen::Vector2d(u + (i + 0.5) / n - 0.5, v + (j + 0.5) / n - 0.5));
+            if (!all_finite(sub_ray)) continue;  // on a fisheye's image circle
+            sum += shade(R * sub_ray, sub);
+            ++rays;
+          }
+        }
+        if (rays > 0) colour = sum / rays;
       }
-      // unproject gives z = 1 in the camera frame, so the ray parameter is the depth.
-      scene.depth(u, v) = centre.found() ? static_cast<float>(centre.t) : 0.0f;
+      // The hit is at t * ray in the camera frame (ray: z = 1 for a pinhole, unit for a fisheye).
+      scene.depth(u, v) = centre.found() && ray.z() > 0 ? static_cast<float>(centre.t * ray.z()) : 0.0f;
       if (options.image_noise > 0) {
         for (int c = 0; c < 3; ++c) colour[c] += options.image_noise * rng.normal();
       }
       const auto channel = [](double value) { return static_cast<std::uint8_t>(std::lround(std::clamp(value, 0.0, 255.0))); };
       scene.image(u, v) = Rgb8{channel(colour[0]), channel(colour[1]), channel(colour[2])};
     }
+  }
+}
+
+}  // namespace detail
+
+/// The camera image and depth at T_world_camera = T_world_lidar * T_camera_lidar^-1, through
+/// options.fisheye when set, else options.camera. Colour = albedo * tint * (ambient +
+/// Lambertian sun) + Gaussian noise; a bright vertical gradient where the sky is seen.
+inline void render_camera(const StreetWorld& world, const Isometry3d& T_world_lidar, const StreetOptions& options, std::uint64_t noise_seed,
+                          SimScene& scene) {
+  if (options.fisheye) {
+    detail::render_camera_through(*options.fisheye, world, T_world_lidar, options, noise_seed, scene);
+  } else {
+    detail::render_camera_through(options.camera, world, T_world_lidar, options, noise_seed, scene);
   }
 }
 
@@ -788,6 +817,7 @@ inline StreetSequence make_street_sequence(const StreetOptions& options = {}) {
   const StreetWorld world = make_street_world(street_length(options), options.seed);
   StreetSequence sequence;
   sequence.camera = options.camera;
+  sequence.fisheye = options.fisheye;
   sequence.T_camera_lidar = options.T_camera_lidar * options.T_cloud_lidar.inverse();
   const std::vector<Isometry3d> poses = street_trajectory(options);
   const bool moved = !options.T_cloud_lidar.isApprox(Isometry3d::Identity(), 0.0);
@@ -814,6 +844,7 @@ inline StreetSequence make_street_sequence(const StreetOptions& options = {}) {
 struct Rig {
   std::string name;
   PinholeCamerad camera = kitti_like_camera();
+  std::optional<KannalaBrandtCamerad> fisheye;  ///< the images' camera when set
   Isometry3d T_camera_lidar = default_T_camera_lidar();
   Isometry3d T_cloud_lidar = Isometry3d::Identity();
   Isometry3d nominal_T_camera_cloud = front_facing_rotation<double>();
@@ -823,6 +854,7 @@ struct Rig {
   /// Applies the rig to street options (camera, mounting, cloud frame).
   void apply(StreetOptions& options) const {
     options.camera = camera;
+    options.fisheye = fisheye;
     options.T_camera_lidar = T_camera_lidar;
     options.T_cloud_lidar = T_cloud_lidar;
   }
@@ -902,6 +934,23 @@ inline Rig rear_camera_rig() {
   rig.camera = PinholeCamerad(880, 880, 721.4, 538.9, 1440, 1080, distortion);
   rig.T_camera_lidar = detail::camera_at(Eigen::Vector3d(-1.12, -0.03, -0.36), 180.0, detail::small_tilt(1.8, Eigen::Vector3d(0.6, -0.3, 0.7)));
   rig.nominal_T_camera_cloud = detail::camera_at(Eigen::Vector3d(-1.1, 0.0, -0.35), 180.0);
+  return rig;
+}
+
+/// A front camera with a 190 degree fisheye lens (Kannala–Brandt, 1280x960, image circle
+/// clipped at the top and bottom), 0.35 m ahead of the LiDAR and 0.25 m below it, mounted 1.2 deg
+/// off its nominal pose; clouds in the LiDAR frame.
+inline Rig fisheye_rig() {
+  Rig rig;
+  rig.name = "fisheye";
+  KannalaBrandtCoefficients<double> k;
+  k.k1 = 0.012;
+  k.k2 = -0.004;
+  k.k3 = 0.0006;
+  k.k4 = -0.00005;
+  rig.fisheye = KannalaBrandtCamerad(318.5, 318.1, 641.3, 479.6, 1280, 960, k, 95.0);
+  rig.T_camera_lidar = detail::camera_at(Eigen::Vector3d(0.35, 0.02, -0.25), 0.0, detail::small_tilt(1.2, Eigen::Vector3d(0.3, -0.9, 0.4)));
+  rig.nominal_T_camera_cloud = detail::camera_at(Eigen::Vector3d(0.35, 0.0, -0.25), 0.0);
   return rig;
 }
 
