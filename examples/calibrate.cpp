@@ -45,11 +45,12 @@ Sources (at most one; none = the built-in synthetic street sequence):
     --scenes N                  number of scenes (default 10)
     --beams 64|32|16            LiDAR model (default 64)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
-    --rig kitti|vehicle|side|rear
+    --rig kitti|vehicle|side|rear|fisheye
                                 the mounting (default kitti): vehicle = clouds in a vehicle
                                 frame, camera 2.66 m from their origin, 1920x1280 distorted;
                                 side = a camera looking left, 1920x1200 distorted; rear = a
-                                camera looking back, 1440x1080 distorted. The prior's pose is
+                                camera looking back, 1440x1080 distorted; fisheye = a front
+                                190 deg Kannala-Brandt lens, 1280x960. The prior's pose is
                                 the rig's nominal mounting
   --kitti-raw DIR [--frames a:b[:step]]
                               a KITTI raw drive (image_02/data, velodyne_points/data, calib
@@ -72,9 +73,10 @@ Sources (at most one; none = the built-in synthetic street sequence):
                               (# comments; paths relative to LIST's folder) or is JSON,
                               [{"cloud": ..., "image": ...}, ...]; clouds .pcd or .bin
                               (KITTI x y z intensity float32), *.pcd.bin nuScenes; points
-                              with a non-finite coordinate are dropped (the count is
-                              printed). FILE: OpenCalib JSON, a ROS camera_info YAML, or
-                              plain text "fx 0 cx 0 fy cy 0 0 1 [k1 k2 p1 p2 [k3]]"
+                              with no return (a non-finite coordinate, or 0 0 0) are
+                              dropped (the count is printed). FILE: OpenCalib JSON, a ROS camera_info YAML
+                              (plumb_bob, or equidistant: a fisheye), OpenCV's calibration
+                              YAML, or plain text "fx 0 cx 0 fy cy 0 0 1 [k1 k2 p1 p2 [k3]]"
   --frames a:b[:step] selects from the sorted frame list (--sequence: the list's order) as Python does: half-open [a, b),
   a or b may be left out (0, the end), step >= 1 (default 1); all frames when absent.
   The KITTI sets have ground truth (their calibration files).
@@ -106,6 +108,10 @@ Stages:
                               0 = no limit); the intrinsics are scaled exactly
   --working-pixels N          most pixels of an image-side stage's image (default 600000,
                               about KITTI's 1242x375; 0 = no limit); both 0 = full resolution
+  --view-fov DEG              for a fisheye: the field of view of the pinhole view the
+                              image-side stages run on, along each axis (default 100)
+  --lens-fov DEG              for a fisheye --intrinsics file: the lens's field of view
+                              (e.g. 190; default: as far as the image corners)
   --threads N                 worker threads, 0 = all cores (default 0); same result at any N
 
 Checking an extrinsic instead of calibrating:
@@ -158,6 +164,7 @@ struct Args {
   // the camera's focal lengths scaled.
   int pair_shift = 0;
   double focal_scale = 1.0;
+  double lens_fov_deg = 0;  // 0: from the image corners
   std::string output = "lcec_calibrate_out";
   bool quiet = false, help = false, check = false;
 };
@@ -250,7 +257,7 @@ Args parse_args(int argc, char** argv) {
   const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
                                            "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
-                                           "--initial-error", "--prior", "--working-size", "--working-pixels", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
+                                           "--initial-error", "--prior", "--working-size", "--working-pixels", "--view-fov", "--lens-fov", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
     return std::find(list.begin(), list.end(), s) != list.end();
@@ -285,6 +292,7 @@ Args parse_args(int argc, char** argv) {
   only_with("--ids", {"kitti-object"}, "--kitti-object");
   only_with("--image", {"pcd"}, "--pcd");
   for (const char* flag : {"--intrinsics", "--extrinsics"}) only_with(flag, {"pcd", "sequence"}, "--pcd and --sequence");
+  only_with("--lens-fov", {"sequence"}, "--sequence");
   for (const char* flag : {"--scenes", "--beams", "--rig"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
   only_with("--camera", {"nuscenes"}, "--nuscenes");
   if (has("--nuscenes")) {
@@ -293,7 +301,9 @@ Args parse_args(int argc, char** argv) {
   }
   if (has("--rig")) {
     args.rig = given["--rig"];
-    if (!is_one_of(args.rig, {"kitti", "vehicle", "side", "rear"})) throw UsageError("--rig: must be kitti, vehicle, side or rear, got '" + args.rig + "'");
+    if (!is_one_of(args.rig, {"kitti", "vehicle", "side", "rear", "fisheye"})) {
+      throw UsageError("--rig: must be kitti, vehicle, side, rear or fisheye, got '" + args.rig + "'");
+    }
   }
 
   if (has("--kitti-raw") || has("--kitti360") || has("--kitti-object")) args.source_dir = given["--" + args.source];
@@ -355,6 +365,11 @@ Args parse_args(int argc, char** argv) {
     if (!(args.focal_scale >= 0.5 && args.focal_scale <= 2.0)) throw UsageError("--focal-scale: expected a factor in [0.5, 2]");
   }
   if (has("--working-size")) options.working_max_side = static_cast<int>(parse_integer("--working-size", given["--working-size"], 0, 100000));
+  if (has("--lens-fov")) {
+    args.lens_fov_deg = parse_double("--lens-fov", given["--lens-fov"]);
+    if (!(args.lens_fov_deg > 0 && args.lens_fov_deg < 360)) throw UsageError("--lens-fov: expected degrees in (0, 360)");
+  }
+  if (has("--view-fov")) options.pinhole_view.max_fov_deg = parse_double("--view-fov", given["--view-fov"]);
   if (has("--working-pixels")) options.working_max_pixels = static_cast<long>(parse_integer("--working-pixels", given["--working-pixels"], 0, 1000000000));
   if (has("--coarse")) {
     const std::string& c = given["--coarse"];
@@ -403,6 +418,7 @@ struct Frame {
 struct Source {
   std::string description;
   lcec::PinholeCamerad camera;
+  std::optional<lcec::KannalaBrandtCamerad> fisheye;  ///< the images' camera when set (then `camera` is unused)
   std::optional<lcec::Isometry3d> truth;
   /// The sensors' nominal mounting, the prior's pose when no --initial is given (none: the
   /// default prior, a forward camera at the cloud's origin).
@@ -493,7 +509,11 @@ Source pcd_source(const Args& args) {
   if (!args.extrinsics.empty()) source.truth = lcec::read_opencalib_extrinsics(args.extrinsics);
   source.names = {fs::path(args.pcd).stem().string()};
   source.read = [pcd = args.pcd, image = args.image](std::size_t) {
-    return Frame{fs::path(pcd).stem().string(), lcec::read_pcd(pcd), lcec::read_image_rgb(image)};
+    Frame frame{fs::path(pcd).stem().string(), lcec::read_pcd(pcd), lcec::read_image_rgb(image)};
+    if (const std::size_t dropped = lcec::drop_missing_returns(frame.cloud)) {
+      std::cerr << "[read] " << pcd << ": dropped " << dropped << " points with no return (a non-finite coordinate, or 0 0 0)\n";
+    }
+    return frame;
   };
   for (const std::string& f : {args.pcd, args.image, args.intrinsics, args.extrinsics}) {
     if (!f.empty()) source.input_folders.push_back(fs::path(f).parent_path().empty() ? fs::path(".") : fs::path(f).parent_path());
@@ -524,15 +544,20 @@ Source sequence_source(const Args& args) {
   if (posed > 0) source.description += " (" + std::to_string(posed) + " with a pose, not used by the calibration yet)";
   // The image decides the size (the intrinsics file may not state one).
   const lcec::ImageInfo info = lcec::read_image_info(list[selected[0]].image);
-  source.camera = lcec::read_camera_intrinsics(args.intrinsics, info.width, info.height);
+  const lcec::CameraModel model = lcec::read_camera_model(args.intrinsics, info.width, info.height, args.lens_fov_deg / 2);
+  if (model.kind == lcec::CameraModel::Kind::fisheye) {
+    source.fisheye = model.fisheye;
+  } else {
+    source.camera = model.pinhole;
+  }
   if (!args.extrinsics.empty()) source.truth = lcec::read_opencalib_extrinsics(args.extrinsics);
   for (const std::size_t i : selected) source.names.push_back(fs::path(list[i].cloud).stem().string());
   source.read = [list, selected](std::size_t k) {
     const lcec::SequenceEntry& entry = list[selected[k]];
     Frame frame{fs::path(entry.cloud).stem().string(), read_cloud_file(entry.cloud), lcec::read_image_rgb(entry.image)};
-    // Organised clouds mark missing returns with NaN; the Calibrator refuses those points.
-    if (const std::size_t dropped = lcec::drop_non_finite_points(frame.cloud)) {
-      std::cerr << "[read] " << entry.cloud << ": dropped " << dropped << " points with a non-finite coordinate\n";
+    // Organised clouds mark missing returns with NaN (which the Calibrator refuses) or zeros.
+    if (const std::size_t dropped = lcec::drop_missing_returns(frame.cloud)) {
+      std::cerr << "[read] " << entry.cloud << ": dropped " << dropped << " points with no return (a non-finite coordinate, or 0 0 0)\n";
     }
     return frame;
   };
@@ -583,10 +608,13 @@ Source synthetic_source(const Args& args, bool quiet) {
   const lcec::sim::Rig rig = args.rig == "vehicle" ? lcec::sim::vehicle_frame_rig()
                              : args.rig == "side"  ? lcec::sim::side_camera_rig()
                              : args.rig == "rear"  ? lcec::sim::rear_camera_rig()
+                             : args.rig == "fisheye" ? lcec::sim::fisheye_rig()
                                                    : lcec::sim::kitti_rig();
   rig.apply(options);
   // Larger images render at one ray per pixel (the working resolution averages them anyway).
-  if (std::max(options.camera.width(), options.camera.height()) > 1280) options.supersample = 1;
+  const int longest_side = options.fisheye ? std::max(options.fisheye->width(), options.fisheye->height())
+                                          : std::max(options.camera.width(), options.camera.height());
+  if (longest_side > 1280) options.supersample = 1;
   if (!quiet) std::cerr << "generating " << args.scenes << " synthetic scenes (" << args.beams << " beams, seed " << args.seed << ")\n";
   auto sequence = std::make_shared<lcec::sim::StreetSequence>(lcec::sim::make_street_sequence(options));
   Source source;
@@ -597,6 +625,7 @@ Source synthetic_source(const Args& args, bool quiet) {
     source.lidar_origin = rig.nominal_lidar_origin;
   }
   source.camera = sequence->camera;
+  source.fisheye = sequence->fisheye;
   source.truth = sequence->T_camera_lidar;
   for (std::size_t k = 0; k < sequence->scenes.size(); ++k) source.names.push_back("scene " + std::to_string(k));
   // Each scene is handed over once: move it out instead of holding two copies (--pair-shift
@@ -806,45 +835,12 @@ int check(const Source& source, const lcec::Isometry3d& T, const Args& args) {
   return report.decision == lcec::MonitorDecision::calibrated ? 0 : 3;
 }
 
-int run(Args& args) {
-  // Checked before the source is read, which may take a while.
-  refuse_output_file(args.output);
-  const auto t_read = std::chrono::steady_clock::now();
-  Source source = open_source(args);
-  prepare_output(args.output, source.input_folders);
-  if (args.initial_error && !source.truth) throw UsageError("--initial-error needs ground truth, which " + source.description + " lacks");
-
-  std::optional<lcec::Isometry3d> guess = args.initial;
-  if (args.initial_error) {
-    lcec::Random random(args.seed);
-    guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
-  }
-  if (args.check) {
-    if (!guess && !source.truth) throw UsageError("--check needs an extrinsic: --initial, or a source with ground truth (--extrinsics)");
-    return check(source, guess ? *guess : *source.truth, args);
-  }
-  // args.options is filled in place: a copy of the disengaged optional prior trips GCC 12's
-  // -Wmaybe-uninitialized.
-  lcec::CalibrationOptions& options = args.options;
-  if (args.prior || source.nominal || !source.lidar_origin.isZero()) {
-    lcec::MountingPrior prior;
-    if (guess) {
-      prior.T_camera_lidar = *guess;
-    } else if (source.nominal) {
-      prior.T_camera_lidar = *source.nominal;
-    }
-    if (args.prior) {
-      prior.rotation_deg = args.prior->first;
-      prior.centre_m = args.prior->second;
-    }
-    prior.lidar_origin = source.lidar_origin;
-    options.prior = prior;
-  }
-  if (args.focal_scale != 1.0) {
-    const lcec::PinholeCamerad& c = source.camera;
-    source.camera = lcec::PinholeCamerad(c.fx() * args.focal_scale, c.fy() * args.focal_scale, c.cx(), c.cy(), c.width(), c.height(), c.distortion());
-  }
-  lcec::Calibrator<double> calibrator(source.camera, options);
+/// Calibrates `source`'s frames seen through `camera` (its pinhole or its fisheye model).
+template <class Camera>
+int calibrate(const Source& source, Camera camera, const std::optional<lcec::Isometry3d>& guess, Args& args,
+              std::chrono::steady_clock::time_point t_read) {
+  if (args.focal_scale != 1.0) camera = camera.with_focal_scale(args.focal_scale);
+  lcec::Calibrator<double, lcec::GraphSegmenter, lcec::NoDepthEstimator, Camera> calibrator(camera, args.options);
   if (!args.quiet) {
     calibrator.set_progress([](const lcec::CalibrationProgress& p) {
       std::cerr << "[" << p.stage << "] " << (p.scene >= 0 ? "scene " + std::to_string(p.scene) + ": " : "") << p.message << "\n";
@@ -874,21 +870,60 @@ int run(Args& args) {
   if (source.truth) error = lcec::calibration_error(result.T_camera_lidar, *source.truth);
   std::cout << "source: " << source.description << "\n";
   const lcec::PinholeCamerad& working = calibrator.working_camera();
-  std::cout << "working resolution: " << working.width() << "x" << working.height() << " (images " << source.camera.width() << "x"
-            << source.camera.height() << ")\n";
+  std::cout << "working resolution: " << working.width() << "x" << working.height() << (source.fisheye ? " pinhole view" : "") << " (images "
+            << camera.width() << "x" << camera.height() << (source.fisheye ? ", fisheye" : "") << ")\n";
   print_result(result, error, source.truth, reading_seconds);
 
   const fs::path out(args.output);
   write_json((out / "result.json").string(), source, result, error, reading_seconds);
-  lcec::write_png((out / "overlay_before.png").string(), lcec::draw_projected_points(first->image, first->cloud, source.camera, result.T_start));
+  lcec::write_png((out / "overlay_before.png").string(), lcec::draw_projected_points(first->image, first->cloud, camera, result.T_start));
   lcec::write_png((out / "overlay_after.png").string(),
-                  lcec::draw_projected_points(first->image, first->cloud, source.camera, result.T_camera_lidar));
+                  lcec::draw_projected_points(first->image, first->cloud, camera, result.T_camera_lidar));
   std::cout << "wrote " << (out / "result.json").string() << ", overlay_before.png, overlay_after.png\n";
   if (!result.ok()) {
     std::cerr << "lcec-calibrate: calibration failed: " << lcec::to_string(result.status) << ": " << result.reason << "\n";
     return 3;
   }
   return 0;
+}
+
+int run(Args& args) {
+  // Checked before the source is read, which may take a while.
+  refuse_output_file(args.output);
+  const auto t_read = std::chrono::steady_clock::now();
+  Source source = open_source(args);
+  prepare_output(args.output, source.input_folders);
+  if (args.initial_error && !source.truth) throw UsageError("--initial-error needs ground truth, which " + source.description + " lacks");
+
+  std::optional<lcec::Isometry3d> guess = args.initial;
+  if (args.initial_error) {
+    lcec::Random random(args.seed);
+    guess = lcec::perturbed_pose(*source.truth, args.initial_error->first, args.initial_error->second, random);
+  }
+  if (args.check) {
+    if (!guess && !source.truth) throw UsageError("--check needs an extrinsic: --initial, or a source with ground truth (--extrinsics)");
+    if (source.fisheye) throw UsageError("--check takes pinhole cameras only; " + source.description + " has a fisheye");
+    return check(source, guess ? *guess : *source.truth, args);
+  }
+  // args.options is filled in place: a copy of the disengaged optional prior trips GCC 12's
+  // -Wmaybe-uninitialized.
+  lcec::CalibrationOptions& options = args.options;
+  if (args.prior || source.nominal || !source.lidar_origin.isZero()) {
+    lcec::MountingPrior prior;
+    if (guess) {
+      prior.T_camera_lidar = *guess;
+    } else if (source.nominal) {
+      prior.T_camera_lidar = *source.nominal;
+    }
+    if (args.prior) {
+      prior.rotation_deg = args.prior->first;
+      prior.centre_m = args.prior->second;
+    }
+    prior.lidar_origin = source.lidar_origin;
+    options.prior = prior;
+  }
+  if (source.fisheye) return calibrate(source, *source.fisheye, guess, args, t_read);
+  return calibrate(source, source.camera, guess, args, t_read);
 }
 
 }  // namespace

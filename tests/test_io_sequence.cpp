@@ -1,6 +1,7 @@
 // The inputs of `lcec-calibrate --sequence FILE --intrinsics FILE`: camera intrinsics from
-// OpenCalib JSON, ROS CameraInfo YAML or plain text (lcec/io/camera_info.hpp), sequence lists
-// in text or JSON and the removal of non-finite points (lcec/io/sequence.hpp).
+// OpenCalib JSON, ROS CameraInfo YAML, OpenCV YAML or plain text, pinhole or fisheye
+// (lcec/io/camera_info.hpp), sequence lists in text or JSON and the removal of non-finite
+// points (lcec/io/sequence.hpp).
 //
 // The numbers in the files are written as decimals and read correctly rounded (from_chars),
 // so a parsed camera must equal the camera built by hand from the same literals exactly.
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "lcec/core/camera.hpp"
+#include "lcec/core/fisheye.hpp"
 #include "lcec/core/point_traits.hpp"
 #include "lcec/io/camera_info.hpp"
 #include "lcec/io/sequence.hpp"
@@ -27,6 +29,8 @@
 
 namespace {
 
+using lcec::CameraModel;
+using lcec::KannalaBrandtCamerad;
 using lcec::PinholeCamerad;
 using lcec::PointXYZI;
 using lcec::SequenceEntry;
@@ -104,6 +108,102 @@ std::string intrinsics_error(const std::string& name, const std::string& text, i
   const std::string path = tmp_path(name);
   write_text(path, text);
   return message_of<lcec::FormatError>([&] { (void)lcec::read_camera_intrinsics(path, width, height); });
+}
+
+/// As intrinsics_error, through read_camera_model.
+std::string model_error(const std::string& name, const std::string& text, int width = 0, int height = 0) {
+  const std::string path = tmp_path(name);
+  write_text(path, text);
+  return message_of<lcec::FormatError>([&] { (void)lcec::read_camera_model(path, width, height); });
+}
+
+/// The test fisheye: the test camera's K and size, k1..k4 as below (those of sim's fisheye rig).
+KannalaBrandtCamerad reference_fisheye(double max_incidence_deg = 0) {
+  lcec::KannalaBrandtCoefficients<double> k;
+  k.k1 = 0.012;
+  k.k2 = -0.004;
+  k.k3 = 0.0006;
+  k.k4 = -0.00005;
+  return KannalaBrandtCamerad(900, 901, 640.5, 360.25, 1280, 720, k, max_incidence_deg);
+}
+
+/// Exact equality of every parameter of two fisheyes.
+void check_same(const KannalaBrandtCamerad& a, const KannalaBrandtCamerad& b) {
+  CHECK(a.fx() == b.fx());
+  CHECK(a.fy() == b.fy());
+  CHECK(a.cx() == b.cx());
+  CHECK(a.cy() == b.cy());
+  CHECK(a.width() == b.width());
+  CHECK(a.height() == b.height());
+  CHECK(a.coefficients().k1 == b.coefficients().k1);
+  CHECK(a.coefficients().k2 == b.coefficients().k2);
+  CHECK(a.coefficients().k3 == b.coefficients().k3);
+  CHECK(a.coefficients().k4 == b.coefficients().k4);
+  CHECK(a.max_incidence_deg() == b.max_incidence_deg());
+  CHECK(a.max_incidence() == b.max_incidence());
+}
+
+/// The fisheye of read_camera_model(path, ...); fails the test case for a pinhole.
+KannalaBrandtCamerad read_fisheye(const std::string& path, int width = 0, int height = 0, double max_incidence_deg = 0) {
+  const CameraModel model = lcec::read_camera_model(path, width, height, max_incidence_deg);
+  REQUIRE(model.kind == CameraModel::Kind::fisheye);
+  return model.fisheye;
+}
+
+/// The pinhole camera of read_camera_model(path, ...); fails the test case for a fisheye.
+PinholeCamerad read_pinhole(const std::string& path, int width = 0, int height = 0) {
+  const CameraModel model = lcec::read_camera_model(path, width, height);
+  REQUIRE(model.kind == CameraModel::Kind::pinhole);
+  return model.pinhole;
+}
+
+/// The reference camera's k1 k2 p1 p2 k3 and the fisheye's k1..k4 as cv::FileStorage writes
+/// them (%.16e: 17 significant digits, which read back to the same doubles).
+const char* const kOpenCvRadTan =
+    "[ -1.0000000000000001e-01, 1.0000000000000000e-02,\n"
+    "       1.0000000000000000e-03, -2.0000000000000000e-03, 5.0000000000000001e-04 ]";
+const char* const kOpenCvFisheye = "[ 1.2000000000000000e-02, -4.0000000000000001e-03, 5.9999999999999995e-04, -5.0000000000000002e-05 ]";
+
+/// An OpenCV YAML of the reference camera as OpenCV's camera_calibration tutorial writes it
+/// (calibrateCamera's result); the pieces can be replaced. Without `model` lines the
+/// camera matrix is on line 8 ("data" 12) and the coefficients on line 14 ("data" 18);
+/// `model` goes before them.
+struct OpenCvYaml {
+  std::string header = "%YAML:1.0\n---\n";
+  std::string model;
+  std::string K_key = "camera_matrix";
+  std::string K_shape = "   rows: 3\n   cols: 3\n";
+  std::string K_data = "[ 900., 0., 6.4050000000000000e+02, 0., 901.,\n       3.6025000000000000e+02, 0., 0., 1. ]";
+  std::string D_key = "distortion_coefficients";
+  std::string D_tag = "!!opencv-matrix";
+  std::string D_shape = "   rows: 1\n   cols: 5\n";
+  std::string D_data = kOpenCvRadTan;
+
+  std::string text() const {
+    return header +
+           "calibration_time: \"Tue 14 May 2024 10:21:07 AM CEST\"\n"
+           "image_width: 1280\n"
+           "image_height: 720\n"
+           "# flags:  +fix_k4 +fix_k5\n"
+           "flags: 6144\n" +
+           model +
+           K_key + ": !!opencv-matrix\n" + K_shape + "   dt: d\n   data: " + K_data + "\n" +
+           D_key + ": " + D_tag + "\n" + D_shape + "   dt: d\n   data: " + D_data + "\n" +
+           "avg_reprojection_error: 2.4012345678901234e-01\n"
+           "per_view_reprojection_errors: !!opencv-matrix\n"
+           "   rows: 2\n   cols: 1\n   dt: f\n   data: [ 2.31000003e-01, 2.49000005e-01 ]\n"
+           "image_points: !!opencv-matrix\n"
+           "   rows: 2\n   cols: 2\n   dt: \"2f\"\n   data: [ 1., 2., 3., 4., 5., 6.,\n       7., 8. ]\n";
+  }
+};
+
+/// The fisheye as the tutorial writes fisheye::calibrate's result: fisheye_model 1, D 4x1.
+OpenCvYaml opencv_fisheye_yaml() {
+  OpenCvYaml yaml;
+  yaml.model = "fisheye_model: 1\n";
+  yaml.D_shape = "   rows: 4\n   cols: 1\n";
+  yaml.D_data = kOpenCvFisheye;
+  return yaml;
 }
 
 }  // namespace
@@ -197,6 +297,104 @@ TEST_CASE("camera_info: OpenCalib JSON is delegated, and the three formats give 
   CHECK(contains(intrinsics_error("bad_opencalib.json", "{\"param\": {\"cam_K\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}"), "cam_dist"));
 }
 
+TEST_CASE("camera_info: read_camera_model gives the fisheye of an equidistant CameraInfo, the pinhole camera of the others") {
+  const std::string size = "image_width: 1280\nimage_height: 720\n";
+  const std::string K = "[900, 0, 640.5, 0, 901, 360.25, 0, 0, 1]";
+  const std::string equidistant = tmp_path("equidistant.yaml");
+  write_text(equidistant, camera_info_yaml(size, K, "equidistant", "4", "[0.012, -0.004, 0.0006, -0.00005]"));
+  check_same(read_fisheye(equidistant), reference_fisheye());
+  check_same(read_fisheye(equidistant, 1280, 720), reference_fisheye());
+  // The incidence limit no file states comes from the caller.
+  check_same(read_fisheye(equidistant, 0, 0, 80), reference_fisheye(80));
+  CHECK(read_fisheye(equidistant, 0, 0, 80).max_incidence_deg() == 80.0);
+
+  // "fisheye" is a second name; fewer coefficients than four are zeros, none is the pure
+  // equidistant projection.
+  const std::string alias = tmp_path("fisheye_alias.yaml");
+  write_text(alias, camera_info_yaml(size, K, "fisheye", "2", "[0.012, -0.004]"));
+  const KannalaBrandtCamerad two = read_fisheye(alias);
+  CHECK(two.coefficients().k1 == 0.012);
+  CHECK(two.coefficients().k2 == -0.004);
+  CHECK(two.coefficients().k3 == 0.0);
+  CHECK(two.coefficients().k4 == 0.0);
+  const std::string bare = tmp_path("equidistant_bare.yaml");
+  write_text(bare, size + "camera_matrix:\n  data: " + K + "\ndistortion_model: equidistant\n");
+  const KannalaBrandtCamerad pure = read_fisheye(bare);
+  CHECK(pure.coefficients().k1 == 0.0);
+  CHECK(pure.coefficients().k4 == 0.0);
+  CHECK(pure.fx() == 900.0);
+
+  // The pinhole formats give what read_camera_intrinsics gives.
+  const std::string plumb_bob = tmp_path("model_plumb_bob.yaml");
+  write_text(plumb_bob, camera_info_yaml());
+  check_same(read_pinhole(plumb_bob), reference_camera());
+  const std::string rational = tmp_path("model_rational.yaml");
+  write_text(rational, camera_info_yaml(size, K, "rational_polynomial", "8", "[-0.1, 0.01, 0.001, -0.002, 0.0005, 0, 0, 0]"));
+  check_same(read_pinhole(rational), reference_camera());
+  const std::string text = tmp_path("model.txt");
+  write_text(text, "900 0 640.5\n0 901 360.25\n0 0 1\n-0.1 0.01 0.001 -0.002 0.0005\n");
+  check_same(read_pinhole(text, 1280, 720), reference_camera());
+  const std::string json = tmp_path("model_opencalib.json");
+  write_text(json,
+             "{\"front-intrinsic\": {\"param\": {\"img_dist_w\": 1280, \"img_dist_h\": 720,\n"
+             "  \"cam_K\": {\"rows\": 3, \"cols\": 3, \"data\": [[900, 0, 640.5], [0, 901, 360.25], [0, 0, 1]]},\n"
+             "  \"cam_dist\": {\"rows\": 1, \"cols\": 5, \"data\": [[-0.1, 0.01, 0.001, -0.002, 0.0005]]}}}}\n");
+  check_same(read_pinhole(json), reference_camera());
+  // The incidence limit is a fisheye's: a pinhole ignores it.
+  const CameraModel pinhole = lcec::read_camera_model(plumb_bob, 0, 0, 80);
+  CHECK(pinhole.kind == CameraModel::Kind::pinhole);
+  check_same(pinhole.pinhole, reference_camera());
+}
+
+TEST_CASE("camera_info: OpenCV YAML, radial-tangential or fisheye, gives the exact numbers") {
+  // calibrateCamera's result as the tutorial writes it: !!opencv-matrix, dt, OpenCV's number
+  // formats ("900.", "6.4050000000000000e+02"), comments and matrices that are not read.
+  const std::string radtan = tmp_path("opencv.yml");
+  write_text(radtan, OpenCvYaml().text());
+  check_same(read_pinhole(radtan), reference_camera());
+  check_same(lcec::read_camera_intrinsics(radtan), reference_camera());
+  check_same(lcec::read_camera_intrinsics(radtan, 1280, 720), reference_camera());
+
+  // Column vectors, the other usual key names, the tutorial's "fisheye_model: 0", no
+  // directive (the !!opencv-matrix tells the format), rational coefficients that are zero.
+  OpenCvYaml other;
+  other.header.clear();
+  other.model = "fisheye_model: 0\n";
+  other.K_key = "cameraMatrix";
+  other.D_key = "dist_coeffs";
+  other.D_shape = "   rows: 8\n   cols: 1\n";
+  other.D_data = "[ -0.1, 0.01, 0.001, -0.002, 0.0005, 0., 0., 0. ]";
+  const std::string renamed = tmp_path("opencv_renamed.yml");
+  write_text(renamed, other.text());
+  check_same(read_pinhole(renamed), reference_camera());
+  other.K_key = "K";
+  other.D_key = "D";
+  other.D_shape = "   rows: 1\n   cols: 4\n";
+  other.D_data = "[ -0.1, 0.01, 0.001, -0.002 ]";  // four: radial-tangential as fisheye_model says
+  write_text(renamed, other.text());
+  check_same(read_pinhole(renamed), reference_camera(1280, 720, false));
+  other.D_key = "distCoeffs";
+  other.model = "distortion_model: plumb_bob\n";
+  write_text(renamed, other.text());
+  check_same(read_pinhole(renamed), reference_camera(1280, 720, false));
+
+  // fisheye::calibrate's result: fisheye_model 1 (the tutorial), or a distortion_model.
+  const std::string fisheye = tmp_path("opencv_fisheye.yml");
+  write_text(fisheye, opencv_fisheye_yaml().text());
+  check_same(read_fisheye(fisheye), reference_fisheye());
+  check_same(read_fisheye(fisheye, 1280, 720, 95), reference_fisheye(95));
+  for (const char* model : {"distortion_model: equidistant\n", "distortion_model: fisheye\n",
+                            "fisheye_model: 1\ndistortion_model: \"equidistant\"   # both, agreeing\n"}) {
+    CAPTURE(model);
+    OpenCvYaml named = opencv_fisheye_yaml();
+    named.model = model;
+    named.K_key = "K";
+    named.D_key = "D";
+    write_text(fisheye, named.text());
+    check_same(read_fisheye(fisheye), reference_fisheye());
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // Intrinsics: image size
 
@@ -267,7 +465,12 @@ TEST_CASE("camera_info: bad YAML content names the file, the line and the proble
     std::vector<std::string> parts;  // all must be in the message
   };
   const std::vector<Case> cases = {
-      {"model.yaml", camera_info_yaml(size, K, "equidistant", "4", "[0.1, 0.01, 0, 0]"), {"line 8", "\"equidistant\" is not supported"}},
+      {"model.yaml", camera_info_yaml(size, K, "fov", "1", "[0.9]"),
+       {"line 8", "distortion_model \"fov\" is not supported", "expected plumb_bob"}},
+      // A fisheye is read_camera_model's (the next test cases).
+      {"equidistant.yaml", camera_info_yaml(size, K, "equidistant", "4", "[0.1, 0.01, 0, 0]"),
+       {"line 8", "distortion_model equidistant", "describes a fisheye (equidistant", "read_camera_intrinsics reads pinhole cameras only",
+        "read it with read_camera_model"}},
       {"rational_k4.yaml",
        camera_info_yaml(size, K, "rational_polynomial", "8", "[-0.1, 0.01, 0.001, -0.002, 0.0005, 0.3, 0, 0]"),
        {"line 12", "k4 = 0.3 is not zero", "PinholeCamera models only k1 k2 p1 p2 k3"}},
@@ -319,6 +522,144 @@ TEST_CASE("camera_info: bad YAML content names the file, the line and the proble
       CHECK(contains(message, part));
     }
   }
+}
+
+TEST_CASE("camera_info: read_camera_model names the file, the line and the unknown or bad fisheye model") {
+  const std::string size = "image_width: 1280\nimage_height: 720\n";
+  const std::string K = "[900, 0, 640.5, 0, 901, 360.25, 0, 0, 1]";
+  struct Case {
+    std::string name;  // printable by CAPTURE
+    std::string text;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases = {
+      {"unknown.yaml", camera_info_yaml(size, K, "kannala_brandt", "4", "[0.1, 0.01, 0, 0]"),
+       {"line 8", "distortion_model \"kannala_brandt\" is not supported", "equidistant or fisheye"}},
+      {"unknown_quoted.yaml", camera_info_yaml(size, K, "'Equidistant'", "4", "[0.1, 0.01, 0, 0]"),
+       {"line 8", "\"Equidistant\" is not supported"}},
+      {"fisheye_five.yaml", camera_info_yaml(size, K, "equidistant", "5", "[0.1, 0.01, 0, 0, 0]"),
+       {"line 12", "distortion_model equidistant has at most 4 coefficients, got 5"}},
+      {"fisheye_skew.yaml", camera_info_yaml(size, "[900, 0.5, 640.5, 0, 901, 360.25, 0, 0, 1]", "equidistant", "4", "[0, 0, 0, 0]"),
+       {"line 7", "skew K(0,1) must be 0 (KannalaBrandtCamera has no skew)"}},
+      {"fisheye_fx.yaml", camera_info_yaml(size, "[0, 0, 640.5, 0, 901, 360.25, 0, 0, 1]", "equidistant", "4", "[0, 0, 0, 0]"),
+       {"line 7", "fx = K(0,0) must be > 0"}},
+      // theta_d = theta (1 - 0.5 theta^2) stops increasing at 46.8 deg, inside the image.
+      {"fisheye_fold.yaml", camera_info_yaml(size, K, "equidistant", "4", "[-0.5, 0, 0, 0]"),
+       {"line 12", "theta_d(theta) stops increasing", "max_incidence_deg"}},
+      {"fisheye_no_size.yaml", camera_info_yaml("", K, "equidistant", "4", "[0, 0, 0, 0]"), {"image size unknown"}},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.name);
+    const std::string message = model_error(c.name, c.text);
+    CHECK(contains(message, tmp_path(c.name)));
+    CHECK(contains(message, "(ROS CameraInfo YAML)"));
+    for (const std::string& part : c.parts) {
+      CAPTURE(part);
+      CHECK(contains(message, part));
+    }
+  }
+
+  // The incidence limit is the caller's: a bad one is an InvalidArgument naming it.
+  const std::string path = tmp_path("unknown.yaml");
+  for (const double bad : {-1.0, 180.0, std::numeric_limits<double>::quiet_NaN()}) {
+    CAPTURE(bad);
+    const std::string message = message_of<lcec::InvalidArgument>([&] { (void)lcec::read_camera_model(path, 0, 0, bad); });
+    CHECK(contains(message, "read_camera_model"));
+    CHECK(contains(message, path));
+    CHECK(contains(message, "max_incidence_deg"));
+  }
+  const std::string message = message_of<lcec::InvalidArgument>([&] { (void)lcec::read_camera_model(path, 1280, -1); });
+  CHECK(contains(message, "read_camera_model '" + path + "': width and height must be >= 0"));
+}
+
+TEST_CASE("camera_info: bad OpenCV YAML names the file, the line and the problem") {
+  const OpenCvYaml good;
+  const auto with = [&good](auto&& change) {
+    OpenCvYaml yaml = good;
+    change(yaml);
+    return yaml.text();
+  };
+  struct Case {
+    std::string name;  // printable by CAPTURE
+    std::string text;
+    std::vector<std::string> parts;
+    bool fisheye_reader_only = false;  // read_camera_intrinsics refuses the file earlier, for being a fisheye
+  };
+  const std::vector<Case> cases = {
+      // Cut off: after the rows of K, inside its data, before the data of the coefficients.
+      {"cut_rows.yml", good.text().substr(0, good.text().find("   cols: 3")), {"line 8", "\"camera_matrix\": missing nested key \"data\""}},
+      {"cut_data.yml", good.text().substr(0, good.text().find("3.6025")), {"line 12", "the list '[' of \"data\" is never closed"}},
+      {"cut_coefficients.yml", good.text().substr(0, good.text().find("   dt: d\n   data: [ -1.0")),
+       {"line 14", "\"distortion_coefficients\": missing nested key \"data\""}},
+      {"no_cols.yml", with([](OpenCvYaml& y) { y.K_shape = "   rows: 3\n"; }),
+       {"line 8", "an !!opencv-matrix needs nested 'rows' and 'cols', \"cols\" is missing"}},
+      {"k_count.yml", with([](OpenCvYaml& y) { y.K_data = "[ 900., 0., 640.5, 0., 901., 360.25, 0., 0. ]"; }),
+       {"line 12", "\"camera_matrix\": rows x cols is 3x3 but data has 8 numbers"}},
+      {"k_shape.yml", with([](OpenCvYaml& y) { y.K_shape = "   rows: 2\n   cols: 3\n"; }), {"line 12", "rows x cols is 2x3 but data has 9"}},
+      {"k_nine.yml",
+       with([](OpenCvYaml& y) {
+         y.K_shape = "   rows: 2\n   cols: 4\n";
+         y.K_data = "[ 900., 0., 640.5, 0., 901., 360.25, 0., 0. ]";
+       }),
+       {"line 12", "\"camera_matrix.data\": expected the 9 numbers of K, got 8"}},
+      {"d_count.yml", with([](OpenCvYaml& y) { y.D_data = "[ -0.1, 0.01, 0.001, -0.002 ]"; }),
+       {"line 18", "\"distortion_coefficients\": rows x cols is 1x5 but data has 4 numbers"}},
+      {"d_six.yml",
+       with([](OpenCvYaml& y) {
+         y.D_shape = "   rows: 1\n   cols: 6\n";
+         y.D_data = "[ -0.1, 0.01, 0.001, -0.002, 0., 0. ]";
+       }),
+       {"line 18", "6 distortion coefficients, expected 0, 4, 5, 8, 12 or 14"}},
+      {"d_ambiguous.yml",
+       with([](OpenCvYaml& y) {
+         y.D_shape = "   rows: 4\n   cols: 1\n";
+         y.D_data = kOpenCvFisheye;
+       }),
+       {"line 18", "4 distortion coefficients and no distortion_model or fisheye_model", "cv::fisheye's k1 k2 k3 k4"}},
+      {"k_word.yml", with([](OpenCvYaml& y) { y.K_data = "[ 900., 0., .NaN, 0., 901., 360.25, 0., 0., 1. ]"; }),
+       {"line 12", "element 3 '.NaN' is not a number"}},
+      {"two_matrices.yml", with([](OpenCvYaml& y) { y.model = "K: !!opencv-matrix\n   rows: 1\n   cols: 1\n   data: [ 1. ]\n"; }),
+       {"line 12", "\"K\" (line 8) and \"camera_matrix\" (line 12) name the same thing"}},
+      {"no_matrix.yml", with([](OpenCvYaml& y) { y.K_key = "intrinsics"; }),
+       {"missing the camera matrix: no top-level key camera_matrix, cameraMatrix or K"}},
+      {"nd_matrix.yml", with([](OpenCvYaml& y) { y.D_tag = "!!opencv-nd-matrix"; }),
+       {"line 14", "\"distortion_coefficients\": expected a matrix (an !!opencv-matrix or no tag), got a !!opencv-nd-matrix"}},
+      {"tagged_model.yml", with([](OpenCvYaml& y) { y.model = "distortion_model: !!str plumb_bob\n"; }),
+       {"line 8", "\"distortion_model\": expected a plain value, got a !!str"}},
+      {"unknown_model.yml", with([](OpenCvYaml& y) { y.model = "distortion_model: radtan\n"; }),
+       {"line 8", "distortion_model \"radtan\" is not supported"}},
+      {"fisheye_flag.yml", with([](OpenCvYaml& y) { y.model = "fisheye_model: 2\n"; }), {"line 8", "\"fisheye_model\": expected 0 or 1, got 2"}},
+      {"contradiction.yml", with([](OpenCvYaml& y) { y.model = "distortion_model: plumb_bob\nfisheye_model: 1\n"; }),
+       {"line 9", "fisheye_model 1 contradicts distortion_model plumb_bob (line 8)"}},
+      {"fisheye_five.yml", with([](OpenCvYaml& y) { y.model = "fisheye_model: 1\n"; }),
+       {"line 19", "fisheye_model 1 has at most 4 coefficients, got 5"},
+       true},
+      {"size.yml", with([](OpenCvYaml& y) { y.header += "image_width: 640\n"; }),
+       {"line 5", "\"image_width\" is given twice (lines 3 and 5)"}},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.name);
+    const std::string path = tmp_path(c.name);
+    write_text(path, c.text);
+    std::vector<std::string> messages = {message_of<lcec::FormatError>([&] { (void)lcec::read_camera_model(path); })};
+    if (!c.fisheye_reader_only) messages.push_back(message_of<lcec::FormatError>([&] { (void)lcec::read_camera_intrinsics(path); }));
+    for (const std::string& message : messages) {
+      CHECK(contains(message, path));
+      CHECK(contains(message, "(OpenCV YAML)"));
+      for (const std::string& part : c.parts) {
+        CAPTURE(part);
+        CHECK(contains(message, part));
+      }
+    }
+  }
+
+  // read_camera_intrinsics refuses a fisheye, naming the key that makes it one.
+  const std::string fisheye = tmp_path("pinhole_reader.yml");
+  write_text(fisheye, opencv_fisheye_yaml().text());
+  const std::string message = message_of<lcec::FormatError>([&] { (void)lcec::read_camera_intrinsics(fisheye, 1280, 720); });
+  CHECK(contains(message, fisheye));
+  CHECK(contains(message, "line 8: fisheye_model 1: the file describes a fisheye (equidistant"));
+  CHECK(contains(message, "read it with read_camera_model"));
 }
 
 TEST_CASE("camera_info: bad plain-text content names the file, the line and the problem") {
@@ -604,4 +945,19 @@ TEST_CASE("sequence: drop_non_finite_points removes NaN and infinite positions, 
   std::vector<PointXYZI> all_bad = {{nan, 0, 0, 0}, {0, 0, inf, 0}};
   CHECK(lcec::drop_non_finite_points(all_bad) == 2);
   CHECK(all_bad.empty());
+}
+
+TEST_CASE("sequence: drop_missing_returns also removes the organised clouds' 0 0 0, only that") {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<PointXYZI> cloud = {
+      {1, 2, 3, 10}, {0, 0, 0, 0}, {0, 0, 0.01f, 5},  // on the axis, not the centre: a return
+      {nan, 1, 1, 1}, {-0.0f, 0, 0, 7},                // -0 is the centre too
+      {0, 4, 0, 9},
+  };
+  CHECK(lcec::drop_missing_returns(cloud) == 3);
+  REQUIRE(cloud.size() == 3);
+  CHECK(cloud[0].intensity == 10.0f);
+  CHECK(cloud[1].z == 0.01f);
+  CHECK(cloud[2].y == 4.0f);
+  CHECK(lcec::drop_missing_returns(cloud) == 0);
 }

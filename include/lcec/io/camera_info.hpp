@@ -4,6 +4,31 @@
 /// their content (not by the extension):
 ///
 ///  - OpenCalib JSON, when the first non-space character is '{' (read_opencalib_intrinsics).
+///  - OpenCV YAML as cv::FileStorage writes it (the results of calibrateCamera and
+///    fisheye::calibrate as OpenCV's samples save them), when the first line is OpenCV's
+///    `%YAML:1.0` (standard YAML writes `%YAML 1.2`) or a key holds an `!!opencv-matrix`:
+///
+///      %YAML:1.0
+///      ---
+///      image_width: 1280
+///      image_height: 720
+///      camera_matrix: !!opencv-matrix              # or cameraMatrix, K
+///         rows: 3
+///         cols: 3
+///         dt: d
+///         data: [ 900., 0., 640.5, 0., 901., 360.25, 0., 0., 1. ]
+///      distortion_coefficients: !!opencv-matrix    # or dist_coeffs, distCoeffs, D
+///         rows: 1
+///         cols: 5
+///         dt: d
+///         data: [ -0.1, 0.01, 0.001, -0.002, 0. ]
+///
+///    cv::FileStorage does not record which model the coefficients are for: they are
+///    radial-tangential, in OpenCV's order as for plain text below, unless `fisheye_model: 1`
+///    (as OpenCV's camera_calibration tutorial writes it) or `distortion_model: equidistant`
+///    (or `fisheye`) makes them cv::fisheye's k1 k2 k3 k4. Exactly 4 coefficients with
+///    neither key are refused: that is what fisheye::calibrate gives, and read as k1 k2 p1 p2
+///    they would make a wrong camera. An `!!opencv-matrix` must have rows and cols.
 ///  - ROS `sensor_msgs/CameraInfo` YAML as camera_calibration and camera_info_manager write
 ///    it, when the file has a `camera_matrix:` key:
 ///
@@ -14,15 +39,18 @@
 ///        rows: 3
 ///        cols: 3
 ///        data: [900, 0, 640.5, 0, 901, 360.25, 0, 0, 1]
-///      distortion_model: plumb_bob              # or rational_polynomial
+///      distortion_model: plumb_bob              # or rational_polynomial, equidistant
 ///      distortion_coefficients:
 ///        rows: 1
 ///        cols: 5
 ///        data: [-0.1, 0.01, 0.001, -0.002, 0]   # k1 k2 p1 p2 k3 (rational: + k4 k5 k6)
 ///
-///    Only this subset of YAML is read: top-level `key: value` lines, one level of nested
-///    `key: value` lines, flow lists `[...]` (which may span lines), quoted scalars and `#`
-///    comments. Other keys (rectification_matrix, projection_matrix, ...) are ignored.
+///    `equidistant` (or `fisheye`) is the Kannala-Brandt fisheye, coefficients k1 k2 k3 k4
+///    (core/fisheye.hpp), which only read_camera_model returns. Both kinds of YAML are read
+///    as this subset: top-level `key: value` lines (a `%` directive and `---` skipped, an
+///    `!!` tag after the key set aside), one level of nested `key: value` lines, flow lists
+///    `[...]` (which may span lines), quoted scalars and `#` comments. Other keys
+///    (rectification_matrix, projection_matrix, ...) are ignored.
 ///  - Plain text, otherwise: the 9 numbers of K row-major, then optionally the distortion
 ///    coefficients in OpenCV's order (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]]),
 ///    separated by whitespace, commas or line breaks; `#` starts a comment:
@@ -34,16 +62,19 @@
 ///
 /// PinholeCamera models OpenCV's radial-tangential distortion k1 k2 p1 p2 k3 only, so more
 /// coefficients (rational k4 k5 k6, thin prism, tilt) are accepted only when they are zero.
-/// K must be [fx 0 cx; 0 fy cy; 0 0 1] with fx, fy > 0 (1e-9 tolerance on the fixed entries).
+/// K must be [fx 0 cx; 0 fy cy; 0 0 1] with fx, fy > 0 (1e-9 tolerance on the fixed entries),
+/// for the fisheye as well (cv::fisheye's skew is not modelled).
 ///
 /// Errors: IoError when the file cannot be read; FormatError
 /// "camera intrinsics file '<path>' (<format>): line <n>: <problem>" for bad content (the
-/// OpenCalib reader's own messages for JSON); InvalidArgument for a negative width or height.
+/// OpenCalib reader's own messages for JSON), and from read_camera_intrinsics for a fisheye
+/// file; InvalidArgument for a negative width or height, or a bad max_incidence_deg.
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -52,11 +83,23 @@
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
 #include "lcec/core/finite.hpp"
+#include "lcec/core/fisheye.hpp"
 #include "lcec/io/detail/file.hpp"
 #include "lcec/io/detail/json.hpp"  // parse_double: locale-independent number parsing
 #include "lcec/io/opencalib.hpp"
 
 namespace lcec {
+
+/// The camera of an intrinsics file as read_camera_model reads it: a pinhole with
+/// radial-tangential distortion, or a Kannala-Brandt fisheye. `kind` says which member
+/// holds it; the other is default-constructed.
+struct CameraModel {
+  enum class Kind { pinhole, fisheye };
+  Kind kind = Kind::pinhole;
+  PinholeCamerad pinhole;        ///< the camera when kind == Kind::pinhole
+  KannalaBrandtCamerad fisheye;  ///< the camera when kind == Kind::fisheye
+};
+
 namespace detail {
 
 /// Throws FormatError "<source>: line <line>: <problem>" ("<source>: <problem>" for line 0).
@@ -85,6 +128,14 @@ inline double intrinsics_number(const std::string& token, const std::string& sou
   return value;
 }
 
+/// True for a number of coefficients OpenCV's radial-tangential model has; the message part
+/// below says which.
+inline bool opencv_coefficient_count(std::size_t count) {
+  return count == 0 || count == 4 || count == 5 || count == 8 || count == 12 || count == 14;
+}
+inline constexpr const char* kOpenCvCoefficientCounts =
+    "expected 0, 4, 5, 8, 12 or 14 (OpenCV's order: k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]])";
+
 /// Coefficients in OpenCV's order (k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4 tx ty) as the
 /// camera's radial-tangential model. The caller has checked the count (at most 14).
 inline RadTanDistortion<double> intrinsics_distortion(const std::vector<double>& c, const std::string& source, int line) {
@@ -105,9 +156,9 @@ inline RadTanDistortion<double> intrinsics_distortion(const std::vector<double>&
   return d;
 }
 
-/// The camera of a checked K; `line` is where K is in the file (0: not known).
-inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int height, const RadTanDistortion<double>& distortion,
-                                        const std::string& source, int line) {
+/// Checks that K is [fx 0 cx; 0 fy cy; 0 0 1] with fx, fy > 0, as `camera` (the class, for
+/// the messages) needs it; `line` is where K is in the file (0: not known).
+inline void intrinsics_check_K(const Eigen::Matrix3d& K, const char* camera, const std::string& source, int line) {
   constexpr double kTolerance = 1e-9;
   if (!all_finite(K)) intrinsics_fail(source, line, "K has a non-finite entry");
   if (std::abs(K(2, 0)) > kTolerance || std::abs(K(2, 1)) > kTolerance || std::abs(K(2, 2) - 1) > kTolerance) {
@@ -117,19 +168,32 @@ inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int
   }
   if (std::abs(K(1, 0)) > kTolerance) intrinsics_fail(source, line, "K(1,0) must be 0, got " + message_number(K(1, 0)));
   if (std::abs(K(0, 1)) > kTolerance) {
-    intrinsics_fail(source, line, "the skew K(0,1) must be 0 (PinholeCamera has no skew), got " + message_number(K(0, 1)));
+    intrinsics_fail(source, line, "the skew K(0,1) must be 0 (" + std::string(camera) + " has no skew), got " + message_number(K(0, 1)));
   }
   if (!(K(0, 0) > 0)) intrinsics_fail(source, line, "fx = K(0,0) must be > 0, got " + message_number(K(0, 0)));
   if (!(K(1, 1) > 0)) intrinsics_fail(source, line, "fy = K(1,1) must be > 0, got " + message_number(K(1, 1)));
+}
+
+/// make(), a camera constructor's call, with the lcec::Error it throws as a FormatError
+/// naming the file at `line`.
+template <class Make>
+auto intrinsics_construct(Make&& make, const std::string& source, int line) -> decltype(make()) {
   try {
-    return PinholeCamerad(K(0, 0), K(1, 1), K(0, 2), K(1, 2), width, height, distortion);
+    return make();
   } catch (const Error& error) {
-    // Everything the constructor checks is checked above; this only keeps a future check
-    // from escaping as an InvalidArgument that does not name the file.
     std::string message = error.what();
     if (message.rfind("lcec: ", 0) == 0) message.erase(0, 6);
     intrinsics_fail(source, line, message);
   }
+}
+
+/// The pinhole camera of K; `line` is where K is in the file (0: not known).
+inline PinholeCamerad intrinsics_camera(const Eigen::Matrix3d& K, int width, int height, const RadTanDistortion<double>& distortion,
+                                        const std::string& source, int line) {
+  intrinsics_check_K(K, "PinholeCamera", source, line);
+  // Everything the constructor checks is checked above or by the callers; the conversion
+  // only keeps a future check from escaping as an InvalidArgument that does not name the file.
+  return intrinsics_construct([&] { return PinholeCamerad(K(0, 0), K(1, 1), K(0, 2), K(1, 2), width, height, distortion); }, source, line);
 }
 
 /// Index of the first character that is neither whitespace nor a UTF-8 byte-order mark.
@@ -139,13 +203,14 @@ inline std::size_t intrinsics_first_char(const std::string& text) {
 }
 
 // ---------------------------------------------------------------------------------------
-// ROS CameraInfo YAML
+// ROS CameraInfo and OpenCV YAML
 
-/// One `key: value` line of the CameraInfo YAML subset. A flow list continued over several
-/// lines is joined into one value. `key` is empty for a nested line that is not `key: value`
-/// (an error only when a key that is read holds it).
+/// One `key: value` line of the YAML subset. A flow list continued over several lines is
+/// joined into one value. `key` is empty for a nested line that is not `key: value` (an
+/// error only when a key that is read holds it). `tag` is the `!!tag` that begins a
+/// top-level value, without the "!!".
 struct YamlLine {
-  std::string key, value;
+  std::string key, value, tag;
   int line = 0;
   std::size_t indent = 0;
 };
@@ -156,7 +221,8 @@ struct YamlEntry {
   std::vector<YamlLine> children;
 };
 
-/// The top-level keys of a CameraInfo YAML file; typed accessors fail naming the line.
+/// The top-level keys of a CameraInfo or OpenCV YAML file; typed accessors fail naming the
+/// line.
 class CameraInfoYaml {
  public:
   /// Parses `text`; `source` names it in error messages.
@@ -193,6 +259,11 @@ class CameraInfoYaml {
         line.key = unquote(trim(body.substr(0, colon)));
         line.value = trim(body.substr(colon + 1));
       }
+      if (indent == 0 && line.value.compare(0, 2, "!!") == 0) {  // OpenCV's "camera_matrix: !!opencv-matrix"
+        const std::size_t end = std::min(line.value.size(), line.value.find_first_of(" \t"));
+        line.tag = line.value.substr(2, end - 2);
+        line.value = trim(line.value.substr(end));
+      }
       depth = line.value.empty() || line.value.front() != '[' ? 0 : bracket_balance(line.value);
       if (depth < 0) yaml.fail(number, "unbalanced ']' in the list of \"" + line.key + "\"");
       if (depth > 0) {
@@ -215,11 +286,31 @@ class CameraInfoYaml {
     return nullptr;
   }
 
+  /// The one of the top-level keys `names` (names of one thing) the file has, or nullptr;
+  /// two of them fail, as they may disagree.
+  const YamlEntry* find_one_of(std::initializer_list<const char*> names) const {
+    const YamlEntry* found = nullptr;
+    for (const char* name : names) {
+      const YamlEntry* entry = find(name);
+      if (entry == nullptr) continue;
+      if (found != nullptr) {
+        const bool entry_first = entry->head.line < found->head.line;
+        const YamlLine& first = entry_first ? entry->head : found->head;
+        const YamlLine& second = entry_first ? found->head : entry->head;
+        fail(second.line, "\"" + first.key + "\" (line " + std::to_string(first.line) + ") and \"" + second.key + "\" (line " +
+                              std::to_string(second.line) + ") name the same thing: give one");
+      }
+      found = entry;
+    }
+    return found;
+  }
+
   [[noreturn]] void fail(int line, const std::string& problem) const { intrinsics_fail(source_, line, problem); }
 
   /// The value of a top-level key that holds a plain scalar (quotes removed).
   std::string scalar(const YamlEntry& entry) const {
     if (!entry.children.empty()) fail(entry.children.front().line, "\"" + entry.head.key + "\": expected a single value, got nested lines");
+    if (!entry.head.tag.empty()) fail(entry.head.line, "\"" + entry.head.key + "\": expected a plain value, got a !!" + entry.head.tag);
     return unquote(entry.head.value);
   }
 
@@ -259,10 +350,15 @@ class CameraInfoYaml {
     return values;
   }
 
-  /// A nested block {rows: r, cols: c, data: [...]} (rows, cols optional): its data, and
-  /// the line of "data". Checks that data has rows * cols numbers.
+  /// A nested block {rows: r, cols: c, data: [...]} (rows, cols optional, but not in an
+  /// !!opencv-matrix): its data, and the line of "data". Checks that data has rows * cols
+  /// numbers.
   std::vector<double> matrix(const YamlEntry& entry, int& data_line) const {
     const std::string& key = entry.head.key;
+    const bool opencv_matrix = entry.head.tag == "opencv-matrix";
+    if (!entry.head.tag.empty() && !opencv_matrix) {
+      fail(entry.head.line, "\"" + key + "\": expected a matrix (an !!opencv-matrix or no tag), got a !!" + entry.head.tag);
+    }
     if (!entry.head.value.empty()) {
       fail(entry.head.line, "\"" + key + "\": expected nested 'rows', 'cols' and 'data' lines, got the value '" + entry.head.value + "'");
     }
@@ -284,6 +380,10 @@ class CameraInfoYaml {
     std::vector<double> values = list(*data, key + ".data");
     const YamlLine* rows = child(entry, "rows");
     const YamlLine* cols = child(entry, "cols");
+    if (opencv_matrix && (rows == nullptr || cols == nullptr)) {
+      fail(entry.head.line, "\"" + key + "\": an !!opencv-matrix needs nested 'rows' and 'cols', \"" + (rows == nullptr ? "rows" : "cols") +
+                                "\" is missing");
+    }
     if (rows != nullptr && cols != nullptr) {
       const int r = integer(*rows, key + ".rows"), c = integer(*cols, key + ".cols");
       if (static_cast<long long>(r) * c != static_cast<long long>(values.size())) {
@@ -405,45 +505,128 @@ inline bool has_camera_matrix_key(const std::string& text) {
   return found;
 }
 
-/// read_camera_intrinsics for a ROS CameraInfo YAML file.
-inline PinholeCamerad camera_from_camera_info_yaml(const std::string& text, const std::string& path, int width, int height) {
-  const CameraInfoYaml yaml = CameraInfoYaml::parse(text, "camera intrinsics file '" + path + "' (ROS CameraInfo YAML)");
+/// True for a file cv::FileStorage wrote: its first line is OpenCV's `%YAML:1.0` directive,
+/// or a top-level key holds an `!!opencv-matrix` (a file whose first lines were cut off).
+inline bool is_opencv_yaml(const std::string& text) {
+  static const std::string kTag = "!!opencv-matrix";
+  bool found = false;
+  for_each_line(text, [&found](const std::string& line, int number) {
+    if (found || line.empty() || line[0] == ' ' || line[0] == '#') return;
+    const std::size_t tag = line.find(kTag);
+    const std::size_t before = tag == std::string::npos || tag == 0 ? std::string::npos : line.find_last_not_of(" \t", tag - 1);
+    found = (number == 1 && line.rfind("%YAML:", 0) == 0) || (before != std::string::npos && line[before] == ':');
+  });
+  return found;
+}
 
-  const YamlEntry* K_entry = yaml.find("camera_matrix");
-  if (K_entry == nullptr) yaml.fail(0, "missing top-level key \"camera_matrix\"");  // e.g. only an indented one
+/// The distortion model a YAML file states for its coefficients.
+struct YamlDistortionModel {
+  std::string stated;  // the key and value that state it ("distortion_model plumb_bob"); empty: none
+  int line = 0;        // their line
+  bool fisheye = false;
+};
+
+/// The model of a YAML file's `coefficients` (the "data" at `coefficients_line`) from its
+/// distortion_model, and for an OpenCV file its fisheye_model (which OpenCV's
+/// camera_calibration tutorial writes); checks the number of coefficients against it.
+inline YamlDistortionModel yaml_distortion_model(const CameraInfoYaml& yaml, bool opencv, const std::vector<double>& coefficients,
+                                                 int coefficients_line) {
+  const std::size_t count = coefficients.size();
+  bool all_zero = true;
+  for (const double c : coefficients) all_zero = all_zero && c == 0;
+  YamlDistortionModel model;
+  std::size_t most = 0;
+  const YamlEntry* named = yaml.find("distortion_model");
+  if (named != nullptr) {
+    const std::string name = yaml.scalar(*named);
+    model.stated = "distortion_model " + name;
+    model.line = named->head.line;
+    if (name == "plumb_bob") {
+      most = 5;
+    } else if (name == "rational_polynomial") {
+      most = 8;
+    } else if (name == "equidistant" || name == "fisheye") {
+      model.fisheye = true;
+      most = 4;
+    } else if (name.empty() && all_zero) {
+      most = count;  // camera_info_manager's "not calibrated": no distortion
+    } else {
+      yaml.fail(model.line, "distortion_model \"" + name +
+                                "\" is not supported (expected plumb_bob or rational_polynomial for radial-tangential "
+                                "distortion, equidistant or fisheye for the Kannala-Brandt fisheye)");
+    }
+  }
+  const YamlEntry* flag = opencv ? yaml.find("fisheye_model") : nullptr;
+  if (flag != nullptr) {
+    const int value = yaml.integer(*flag);
+    if (value > 1) yaml.fail(flag->head.line, "\"fisheye_model\": expected 0 or 1, got " + std::to_string(value));
+    if (named != nullptr && (value == 1) != model.fisheye) {
+      yaml.fail(flag->head.line, "fisheye_model " + std::to_string(value) + " contradicts " + model.stated + " (line " +
+                                     std::to_string(model.line) + ")");
+    }
+    if (named == nullptr) {
+      model.stated = "fisheye_model " + std::to_string(value);
+      model.line = flag->head.line;
+      model.fisheye = value == 1;
+      most = 4;  // for the fisheye; 0 is the radial-tangential model checked below
+    }
+  }
+  if (named == nullptr && !model.fisheye) {
+    if (!opencv) {
+      if (!all_zero) {
+        yaml.fail(coefficients_line, "distortion_coefficients without a distortion_model (expected plumb_bob or rational_polynomial)");
+      }
+      return model;
+    }
+    if (!opencv_coefficient_count(count)) {
+      yaml.fail(coefficients_line, std::to_string(count) + " distortion coefficients, " + kOpenCvCoefficientCounts);
+    }
+    if (count == 4 && flag == nullptr) {
+      yaml.fail(coefficients_line,
+                "4 distortion coefficients and no distortion_model or fisheye_model key: these are cv::fisheye's k1 k2 k3 k4 "
+                "or the radial-tangential k1 k2 p1 p2; say which with distortion_model: equidistant or plumb_bob");
+    }
+    return model;
+  }
+  if (count > most) {
+    yaml.fail(coefficients_line, model.stated + " has at most " + std::to_string(most) + " coefficients, got " + std::to_string(count));
+  }
+  return model;
+}
+
+/// read_camera_model for a ROS CameraInfo or (`opencv`) an OpenCV YAML file. Without
+/// accept_fisheye (read_camera_intrinsics) a fisheye file fails, naming read_camera_model.
+inline CameraModel camera_from_yaml(const std::string& text, const std::string& path, bool opencv, int width, int height,
+                                    bool accept_fisheye, double max_incidence_deg) {
+  const CameraInfoYaml yaml =
+      CameraInfoYaml::parse(text, "camera intrinsics file '" + path + (opencv ? "' (OpenCV YAML)" : "' (ROS CameraInfo YAML)"));
+
+  // ROS fixes the key names; an OpenCV file has those its program chose: OpenCV's samples'
+  // and the usual short ones.
+  const YamlEntry* K_entry = opencv ? yaml.find_one_of({"camera_matrix", "cameraMatrix", "K"}) : yaml.find("camera_matrix");
+  if (K_entry == nullptr) {
+    yaml.fail(0, opencv ? "missing the camera matrix: no top-level key camera_matrix, cameraMatrix or K"
+                        : "missing top-level key \"camera_matrix\"");  // e.g. only an indented one
+  }
   int K_line = 0;
   const std::vector<double> k = yaml.matrix(*K_entry, K_line);
-  if (k.size() != 9) yaml.fail(K_line, "\"camera_matrix.data\": expected the 9 numbers of K, got " + std::to_string(k.size()));
+  if (k.size() != 9) yaml.fail(K_line, "\"" + K_entry->head.key + ".data\": expected the 9 numbers of K, got " + std::to_string(k.size()));
   Eigen::Matrix3d K;
   K << k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8];
 
   std::vector<double> coefficients;
   int coefficients_line = 0;
-  if (const YamlEntry* entry = yaml.find("distortion_coefficients")) coefficients = yaml.matrix(*entry, coefficients_line);
-  bool all_zero = true;
-  for (const double c : coefficients) all_zero = all_zero && c == 0;
-  if (const YamlEntry* entry = yaml.find("distortion_model")) {
-    const std::string model = yaml.scalar(*entry);
-    std::size_t most = 0;
-    if (model == "plumb_bob") {
-      most = 5;
-    } else if (model == "rational_polynomial") {
-      most = 8;
-    } else if (model.empty() && all_zero) {
-      most = coefficients.size();  // camera_info_manager's "not calibrated": no distortion
-    } else {
-      yaml.fail(entry->head.line, "distortion_model \"" + model +
-                                      "\" is not supported (expected plumb_bob or rational_polynomial; PinholeCamera models "
-                                      "radial-tangential distortion only)");
-    }
-    if (coefficients.size() > most) {
-      yaml.fail(coefficients_line, "distortion_model " + model + " has at most " + std::to_string(most) + " coefficients, got " +
-                                       std::to_string(coefficients.size()));
-    }
-  } else if (!all_zero) {
-    yaml.fail(coefficients_line, "distortion_coefficients without a distortion_model (expected plumb_bob or rational_polynomial)");
+  const YamlEntry* D_entry =
+      opencv ? yaml.find_one_of({"distortion_coefficients", "dist_coeffs", "distCoeffs", "D"}) : yaml.find("distortion_coefficients");
+  if (D_entry != nullptr) coefficients = yaml.matrix(*D_entry, coefficients_line);
+  const YamlDistortionModel model = yaml_distortion_model(yaml, opencv, coefficients, coefficients_line);
+  if (model.fisheye && !accept_fisheye) {
+    yaml.fail(model.line, model.stated +
+                              ": the file describes a fisheye (equidistant, Kannala-Brandt) camera, and read_camera_intrinsics "
+                              "reads pinhole cameras only; read it with read_camera_model");
   }
-  const RadTanDistortion<double> distortion = intrinsics_distortion(coefficients, yaml.source(), coefficients_line);
+  const RadTanDistortion<double> distortion =
+      model.fisheye ? RadTanDistortion<double>{} : intrinsics_distortion(coefficients, yaml.source(), coefficients_line);
 
   // 0 is CameraInfo's "not set"; a stated size must agree with the images.
   const YamlEntry* width_entry = yaml.find("image_width");
@@ -461,7 +644,18 @@ inline PinholeCamerad camera_from_camera_info_yaml(const std::string& text, cons
     yaml.fail(0, "image size unknown (" + intrinsics_size_text(w, h) +
                      "): the file has no non-zero image_width / image_height and no width / height was given");
   }
-  return intrinsics_camera(K, w, h, distortion, yaml.source(), K_line);
+  if (!model.fisheye) return {CameraModel::Kind::pinhole, intrinsics_camera(K, w, h, distortion, yaml.source(), K_line), {}};
+
+  intrinsics_check_K(K, "KannalaBrandtCamera", yaml.source(), K_line);
+  KannalaBrandtCoefficients<double> c;
+  double* const slots[] = {&c.k1, &c.k2, &c.k3, &c.k4};
+  for (std::size_t i = 0; i < coefficients.size(); ++i) *slots[i] = coefficients[i];  // at most 4: checked above
+  // The constructor refuses coefficients whose theta_d folds back inside the image (or
+  // inside max_incidence_deg): the coefficients' line is the one at fault.
+  const KannalaBrandtCamerad fisheye = intrinsics_construct(
+      [&] { return KannalaBrandtCamerad(K(0, 0), K(1, 1), K(0, 2), K(1, 2), w, h, c, max_incidence_deg); }, yaml.source(),
+      coefficients_line > 0 ? coefficients_line : K_line);
+  return {CameraModel::Kind::fisheye, {}, fisheye};
 }
 
 /// read_camera_intrinsics for a plain-text file.
@@ -480,8 +674,8 @@ inline PinholeCamerad camera_from_message_number(const std::string& text, const 
       i = token_end;
       // The usual cause of a word here is a file in another format: say which are understood.
       numbers.push_back(intrinsics_number(token, source, number, "value " + std::to_string(numbers.size() + 1),
-                                          " (expected OpenCalib JSON, ROS CameraInfo YAML with a camera_matrix key, or plain "
-                                          "numbers: K row-major, then k1 k2 p1 p2 [k3 ...])"));
+                                          " (expected OpenCalib JSON, ROS CameraInfo YAML with a camera_matrix key, OpenCV "
+                                          "YAML, or plain numbers: K row-major, then k1 k2 p1 p2 [k3 ...])"));
       lines.push_back(number);
     }
   });
@@ -490,10 +684,8 @@ inline PinholeCamerad camera_from_message_number(const std::string& text, const 
                                    " numbers, expected the 9 of K (row-major 3x3) optionally followed by distortion coefficients");
   }
   const std::size_t count = numbers.size() - 9;
-  if (count != 0 && count != 4 && count != 5 && count != 8 && count != 12 && count != 14) {
-    intrinsics_fail(source, lines[9], std::to_string(count) +
-                                          " distortion coefficients after K, expected 0, 4, 5, 8, 12 or 14 (OpenCV's order: "
-                                          "k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]])");
+  if (!opencv_coefficient_count(count)) {
+    intrinsics_fail(source, lines[9], std::to_string(count) + " distortion coefficients after K, " + kOpenCvCoefficientCounts);
   }
   const RadTanDistortion<double> distortion =
       intrinsics_distortion(std::vector<double>(numbers.begin() + 9, numbers.end()), source, count > 0 ? lines[9] : 0);
@@ -506,26 +698,52 @@ inline PinholeCamerad camera_from_message_number(const std::string& text, const 
   return intrinsics_camera(K, width, height, distortion, source, lines[0]);
 }
 
+/// read_camera_model and read_camera_intrinsics (`reader`, named in messages; it returns a
+/// fisheye when accept_fisheye).
+inline CameraModel read_camera_file(const char* reader, const std::string& path, int width, int height, bool accept_fisheye,
+                                    double max_incidence_deg) {
+  if (width < 0 || height < 0) {
+    throw InvalidArgument(std::string(reader) + " '" + path + "': width and height must be >= 0 (0 = from the file), got " +
+                          std::to_string(width) + "x" + std::to_string(height));
+  }
+  const std::string text = read_text_file(path, "camera intrinsics file");
+  const std::size_t first = intrinsics_first_char(text);
+  if (first < text.size() && text[first] == '{') return {CameraModel::Kind::pinhole, read_opencalib_intrinsics(path, width, height), {}};
+  const bool opencv = is_opencv_yaml(text);
+  if (opencv || has_camera_matrix_key(text)) return camera_from_yaml(text, path, opencv, width, height, accept_fisheye, max_incidence_deg);
+  return {CameraModel::Kind::pinhole, camera_from_message_number(text, path, width, height), {}};
+}
+
 }  // namespace detail
 
-/// Reads camera intrinsics from an OpenCalib JSON, a ROS CameraInfo YAML or a plain-text
-/// file (see the top of this header; the format is chosen by content).
+/// Reads camera intrinsics from an OpenCalib JSON, an OpenCV YAML, a ROS CameraInfo YAML or
+/// a plain-text file (see the top of this header; the format is chosen by content): the
+/// fisheye when a YAML file's distortion_model is equidistant or fisheye (or an OpenCV
+/// file's fisheye_model is 1), a pinhole camera otherwise.
+///
+/// `width` / `height` as for read_camera_intrinsics. `max_incidence_deg` is the fisheye's
+/// largest imaged angle from the optical axis (KannalaBrandtCamera's parameter; 0: the
+/// angle of the image's farthest corner), which no file states: a lens whose image circle
+/// ends inside the image needs it, as its polynomial may fold back beyond the circle (a
+/// FormatError says so). It is not used for a pinhole camera.
+inline CameraModel read_camera_model(const std::string& path, int width = 0, int height = 0, double max_incidence_deg = 0) {
+  if (!(max_incidence_deg >= 0 && max_incidence_deg < 180)) {
+    throw InvalidArgument("read_camera_model '" + path + "': max_incidence_deg must be 0 (from the image) or in (0, 180), got " +
+                          detail::message_number(max_incidence_deg));
+  }
+  return detail::read_camera_file("read_camera_model", path, width, height, true, max_incidence_deg);
+}
+
+/// Reads a pinhole camera as read_camera_model does; a fisheye file is a FormatError that
+/// names read_camera_model.
 ///
 /// `width` / `height` (> 0; 0 = from the file) are the images' size: they fill in a size
 /// the file does not state (plain text always needs them) and must agree with a size a
-/// CameraInfo file states (FormatError naming both otherwise). For OpenCalib files they
+/// YAML file states (FormatError naming both otherwise). For OpenCalib files they
 /// override the stated size, as read_opencalib_intrinsics does (some of its samples state
 /// the wrong height).
 inline PinholeCamerad read_camera_intrinsics(const std::string& path, int width = 0, int height = 0) {
-  if (width < 0 || height < 0) {
-    throw InvalidArgument("read_camera_intrinsics '" + path + "': width and height must be >= 0 (0 = from the file), got " +
-                          std::to_string(width) + "x" + std::to_string(height));
-  }
-  const std::string text = detail::read_text_file(path, "camera intrinsics file");
-  const std::size_t first = detail::intrinsics_first_char(text);
-  if (first < text.size() && text[first] == '{') return read_opencalib_intrinsics(path, width, height);
-  if (detail::has_camera_matrix_key(text)) return detail::camera_from_camera_info_yaml(text, path, width, height);
-  return detail::camera_from_message_number(text, path, width, height);
+  return detail::read_camera_file("read_camera_intrinsics", path, width, height, false, 0).pinhole;
 }
 
 }  // namespace lcec

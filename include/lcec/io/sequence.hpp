@@ -169,15 +169,29 @@ inline std::vector<SequenceEntry> read_sequence_list(const std::string& path) {
   return detail::sequence_from_text(text, path, folder);
 }
 
+namespace detail {
+inline bool finite_position(const PointXYZI& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+
+template <class Drop>
+std::size_t drop_points_if(std::vector<PointXYZI>& cloud, Drop drop) {
+  const std::size_t before = cloud.size();
+  cloud.erase(std::remove_if(cloud.begin(), cloud.end(), drop), cloud.end());
+  return before - cloud.size();
+}
+}  // namespace detail
+
 /// Removes the points whose x, y or z is not finite (organised PCD clouds mark missing
 /// returns with NaN, and the Calibrator refuses them); keeps the others in order. Returns
 /// how many it removed.
 inline std::size_t drop_non_finite_points(std::vector<PointXYZI>& cloud) {
-  const std::size_t before = cloud.size();
-  cloud.erase(std::remove_if(cloud.begin(), cloud.end(),
-                             [](const PointXYZI& p) { return !(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)); }),
-              cloud.end());
-  return before - cloud.size();
+  return detail::drop_points_if(cloud, [](const PointXYZI& p) { return !detail::finite_position(p); });
+}
+
+/// Removes the points an organised cloud uses for "no return": a non-finite x, y or z, or
+/// exactly (0, 0, 0) (what Ouster and other drivers write; no return comes from the sensor's
+/// own centre). Keeps the others in order; returns how many it removed.
+inline std::size_t drop_missing_returns(std::vector<PointXYZI>& cloud) {
+  return detail::drop_points_if(cloud, [](const PointXYZI& p) { return !detail::finite_position(p) || (p.x == 0 && p.y == 0 && p.z == 0); });
 }
 
 }  // namespace lcec
