@@ -1,7 +1,7 @@
 /// \file
 /// bench_sim: the procedural street simulator (lcec/sim/street.hpp) — time to build the
 /// world of a 10-scene street, one camera image (1242x375, supersample 1 and 2), one LiDAR
-/// scan per beam model (64 / 32 / 16 beams) with its points, and scan + image per model. Scene 0 of the default
+/// scan per beam model (128 / 64 / 32 / 16 beams) with its points, and scan + image per model. Scene 0 of the default
 /// sequence (seed 0), single thread, median of 5 runs after one warm-up. The budget:
 /// a 64-beam scan plus its image in < 1 s on one core. Then the fisheye rig (1280x960, 190
 /// deg): its image, the Calibrator's pinhole view of it (make_pinhole_view, once per
@@ -34,7 +34,7 @@ int main() {
     std::printf("camera image %dx%d, supersample %d: %.1f ms\n", options.camera.width(), options.camera.height(), n, image_ms[n - 1]);
   }
   std::printf("%-6s %10s %10s %22s %22s\n", "beams", "scan ms", "points", "scan + image(ss 1) ms", "scan + image(ss 2) ms");
-  for (const int beams : {64, 32, 16}) {
+  for (const int beams : {128, 64, 32, 16}) {
     options.lidar = lcec::sim::LidarModel::with_beams(beams);
     const double scan_ms = median_ms(runs, [&] { lcec::sim::scan_lidar(world, T_world_lidar, options.lidar, 1, scene); });
     std::printf("%-6d %10.1f %10zu %22.1f %22.1f\n", beams, scan_ms, scene.cloud.size(), scan_ms + image_ms[0], scan_ms + image_ms[1]);

@@ -43,7 +43,7 @@ Calibrates T_camera_lidar (p_camera = R p_lidar + t) from LiDAR scans and camera
 Sources (at most one; none = the built-in synthetic street sequence):
   (none)                      synthetic scenes with known ground truth:
     --scenes N                  number of scenes (default 10)
-    --beams 64|32|16            LiDAR model (default 64)
+    --beams 128|64|32|16        LiDAR model (default 64; 128: an OS1-128-like one)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
     --rig kitti|vehicle|side|rear|fisheye
                                 the mounting (default kitti): vehicle = clouds in a vehicle
@@ -332,8 +332,10 @@ Args parse_args(int argc, char** argv) {
   }
   if (has("--scenes")) args.scenes = static_cast<int>(parse_integer("--scenes", given["--scenes"], 1, 1000));
   if (has("--beams")) {
-    args.beams = static_cast<int>(parse_integer("--beams", given["--beams"], 16, 64));
-    if (args.beams != 16 && args.beams != 32 && args.beams != 64) throw UsageError("--beams: must be 64, 32 or 16, got " + given["--beams"]);
+    args.beams = static_cast<int>(parse_integer("--beams", given["--beams"], 16, 128));
+    if (args.beams != 16 && args.beams != 32 && args.beams != 64 && args.beams != 128) {
+      throw UsageError("--beams: must be 128, 64, 32 or 16, got " + given["--beams"]);
+    }
   }
   if (has("--seed")) {
     args.seed = static_cast<std::uint64_t>(parse_integer("--seed", given["--seed"], 0, std::numeric_limits<long long>::max()));

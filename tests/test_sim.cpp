@@ -48,12 +48,15 @@ sim::StreetOptions small_options(bool noise = false) {
 /// and how many land on a pixel whose camera depth matches theirs. Rounding to the pixel
 /// centre moves along surfaces: 2% + 5 cm; occluded points (seen by the LiDAR, hidden from
 /// the camera) and silhouettes fail it.
-std::pair<int, int> depth_agreement(const sim::StreetSequence& sequence, const sim::SimScene& scene) {
+/// `camera` is the sequence's images' (sequence.camera, or its fisheye); points the camera
+/// sees at or beyond 90 degrees have no depth to compare and are not counted.
+template <class Camera>
+std::pair<int, int> depth_agreement(const Camera& camera, const sim::StreetSequence& sequence, const sim::SimScene& scene) {
   int in_image = 0, agree = 0;
   for (const lcec::PointXYZI& p : scene.cloud) {
     const Eigen::Vector3d pc = sequence.T_camera_lidar * Eigen::Vector3d(p.x, p.y, p.z);
     Eigen::Vector2d uv;
-    if (!sequence.camera.project(pc, uv) || !sequence.camera.in_image(uv)) continue;
+    if (!(pc.z() > 0) || !camera.project(pc, uv) || !camera.in_image(uv)) continue;
     ++in_image;
     const float depth = scene.depth(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())));
     agree += std::abs(depth - pc.z()) < 0.02 * pc.z() + 0.05;
@@ -247,7 +250,7 @@ TEST_CASE("every LiDAR point lies on one of the model's beams; ranges and intens
   CHECK(std::count_if(ground.begin(), ground.end(), [](float v) { return v > 0.5f; }) > 100);
 }
 
-TEST_CASE("points per scan for 64, 32 and 16 beams") {
+TEST_CASE("points per scan for 128, 64, 32 and 16 beams") {
   const sim::StreetWorld world = sim::make_street_world(80.0, 0);
   const lcec::Isometry3d T = sim::street_trajectory(sim::StreetOptions{})[0];
   // Most rays hit something in a street canyon; upward ones along the street see the sky.
@@ -255,7 +258,7 @@ TEST_CASE("points per scan for 64, 32 and 16 beams") {
     int beams;
     std::size_t lo, hi;
   };
-  for (const Expect e : {Expect{64, 115000, 133312}, Expect{32, 55000, 72000}, Expect{16, 20000, 28800}}) {
+  for (const Expect e : {Expect{128, 200000, 262144}, Expect{64, 115000, 133312}, Expect{32, 55000, 72000}, Expect{16, 20000, 28800}}) {
     const sim::LidarModel lidar = sim::LidarModel::with_beams(e.beams);
     CHECK(lidar.elevations_deg.size() == static_cast<std::size_t>(e.beams));
     sim::SimScene scene;
@@ -273,7 +276,7 @@ TEST_CASE("points per scan for 64, 32 and 16 beams") {
 TEST_CASE("LiDAR points project onto camera pixels of the same depth") {
   const sim::StreetOptions options = small_options();
   const sim::StreetSequence sequence = sim::make_street_sequence(options);
-  const auto [in_image, agree] = depth_agreement(sequence, sequence.scenes[1]);
+  const auto [in_image, agree] = depth_agreement(sequence.camera, sequence, sequence.scenes[1]);
   INFO(agree << " of " << in_image << " points agree");
   CHECK(in_image > 1500);
   CHECK(agree >= 0.95 * in_image);
@@ -295,15 +298,46 @@ TEST_CASE("rigs: clouds in a vehicle frame, a sideways and a backward camera kee
     CHECK(nominal.translation_m < 0.1);
     // The sensor sits at the nominal LiDAR origin of the clouds' frame.
     CHECK((rig.T_cloud_lidar.translation() - rig.nominal_lidar_origin).norm() < 0.05);
-    const auto [in_image, agree] = depth_agreement(sequence, sequence.scenes[1]);
+    const auto [in_image, agree] = depth_agreement(sequence.camera, sequence, sequence.scenes[1]);
     INFO(agree << " of " << in_image << " points agree");
     CHECK(in_image > 1000);
     CHECK(agree >= 0.9 * in_image);
   }
   // A cloud frame that is not rigid is refused by name.
+  // (the fisheye rig has its own case below)
   sim::StreetOptions bad = small_options();
   bad.T_cloud_lidar.linear() *= 2.0;
   CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("T_cloud_lidar"), lcec::InvalidArgument);
+}
+
+TEST_CASE("fisheye rig: images rendered through the 190 deg lens, black beyond its image circle, points on pixels of their depth") {
+  const sim::Rig rig = sim::fisheye_rig();
+  REQUIRE(rig.fisheye);
+  sim::StreetOptions options = small_options();
+  rig.apply(options);
+  options.fisheye = rig.fisheye->resized(640, 480);  // cheaper to render, the same lens
+  const sim::StreetSequence sequence = sim::make_street_sequence(options);
+  REQUIRE(sequence.fisheye);
+  const sim::SimScene& scene = sequence.scenes[1];
+  REQUIRE(scene.image.width() == 640);
+  REQUIRE(scene.image.height() == 480);
+  // The corners lie beyond the 95 deg image circle (radius ~267 px here): black, no depth.
+  for (const auto& [u, v] : {std::pair{0, 0}, std::pair{639, 0}, std::pair{0, 479}, std::pair{639, 479}}) {
+    CHECK(scene.image(u, v) == lcec::Rgb8{0, 0, 0});
+    CHECK(scene.depth(u, v) == 0.0f);
+  }
+  // Left and right of the circle's centre, 92 deg from the axis, the street is still seen.
+  CHECK(scene.image(60, 240) != lcec::Rgb8{0, 0, 0});
+  CHECK(scene.image(580, 240) != lcec::Rgb8{0, 0, 0});
+  const lcec::CalibrationError<double> nominal = lcec::calibration_error(rig.nominal_T_camera_cloud, sequence.T_camera_lidar);
+  CHECK(nominal.geodesic_deg > 1.0);
+  CHECK(nominal.geodesic_deg < 3.0);
+  const auto [in_image, agree] = depth_agreement(*sequence.fisheye, sequence, scene);
+  INFO(agree << " of " << in_image << " points agree");
+  CHECK(in_image > 1000);
+  // Measured 0.90: a pixel spans 0.36 deg here, and in the periphery rounding to its centre
+  // slides far along the grazing road and walls.
+  CHECK(agree >= 0.85 * in_image);
 }
 
 TEST_CASE("the image: sky bright at the top, textured, with texture edges that are not depth edges") {

@@ -83,12 +83,26 @@ struct LidarModel {
     return model;
   }
 
-  /// hdl64(), hdl32() or vlp16() for 64, 32 or 16 beams.
+  /// OS1-128-like: 128 beams -22.5..+22.5 deg evenly (0.354 deg apart), 2048 azimuth steps
+  /// (0.176 deg), 0.3-120 m.
+  static LidarModel os128() {
+    LidarModel model;
+    for (int i = 0; i < 128; ++i) model.elevations_deg.push_back(-22.5 + 45.0 * i / 127.0);
+    model.azimuth_steps = 2048;
+    model.min_range_m = 0.3;
+    model.max_range_m = 120.0;
+    model.range_noise_m = 0.02;
+    model.intensity_noise = 0.02;
+    return model;
+  }
+
+  /// os128(), hdl64(), hdl32() or vlp16() for 128, 64, 32 or 16 beams.
   static LidarModel with_beams(int beams) {
+    if (beams == 128) return os128();
     if (beams == 64) return hdl64();
     if (beams == 32) return hdl32();
     if (beams == 16) return vlp16();
-    throw InvalidArgument("LidarModel::with_beams: beams must be 16, 32 or 64, got " + std::to_string(beams));
+    throw InvalidArgument("LidarModel::with_beams: beams must be 16, 32, 64 or 128, got " + std::to_string(beams));
   }
 
   /// Throws InvalidArgument naming the bad field.
