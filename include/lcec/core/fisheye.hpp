@@ -153,18 +153,19 @@ class KannalaBrandtCamera {
 
   /// s, and with `derivatives` q and ds/dz, in forms that stay exact as theta -> 0.
   bool radial_terms(const Vec3& p, Radial& out, bool derivatives) const noexcept {
-    const Scalar r = std::sqrt(p.x() * p.x() + p.y() * p.y());
-    const Scalar rho2 = r * r + p.z() * p.z();
+    const Scalar r2 = p.x() * p.x() + p.y() * p.y();
+    const Scalar rho2 = r2 + p.z() * p.z();
     if (!(rho2 > kMinRange * kMinRange) || !std::isfinite(static_cast<double>(rho2))) return false;
+    const Scalar r = std::sqrt(r2);
     const Scalar theta = std::atan2(r, p.z());
     if (!(theta <= theta_max_)) return false;
+    const Scalar g = coefficients_.g(theta);
+    out.s = r > 0 ? g * theta / r : g / p.z();  // theta / r -> 1 / z on the axis (theta = 0 there: z > 0)
+    if (!derivatives) return true;
     const Scalar rho = std::sqrt(rho2);
     const Scalar sin_theta = std::sin(theta), cos_theta = std::cos(theta);
-    // theta / sin(theta), 1 at 0: r = rho sin(theta), so s = g theta / r = g (theta / sin) / rho.
+    // theta / sin(theta), 1 at 0 (r = rho sin(theta)).
     const Scalar theta_over_sin = theta < Scalar(1e-4) ? Scalar(1) + theta * theta / Scalar(6) : theta / sin_theta;
-    const Scalar g = coefficients_.g(theta);
-    out.s = g * theta_over_sin / rho;
-    if (!derivatives) return true;
     // ds/dr = (theta_d' z r / rho^2 - theta_d) / r^2, and z r / rho^2 = sin cos. Divided by
     // r^3 = (rho sin)^3, with (sin cos - theta) / theta^3 from its series near 0.
     const Scalar t2 = theta * theta;
@@ -186,11 +187,11 @@ class KannalaBrandtCamera {
     for (int iteration = 0; iteration < 60; ++iteration) {
       const Scalar f = coefficients_.theta_d(theta) - rho_d;
       if (f > 0) hi = theta; else lo = theta;
-      if (std::abs(f) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * std::max(Scalar(1), rho_d)) break;
-      Scalar next = theta - f / coefficients_.slope(theta);
-      if (!(next > lo && next < hi)) next = Scalar(0.5) * (lo + hi);
-      if (next == theta) break;
-      theta = next;
+      const Scalar step = f / coefficients_.slope(theta);
+      // Quadratic convergence: a step this small leaves theta exact to rounding (2-3 steps).
+      if (std::abs(step) <= Scalar(4) * std::numeric_limits<Scalar>::epsilon() * (Scalar(1) + theta)) return theta - step;
+      const Scalar next = theta - step;
+      theta = next >= lo && next <= hi ? next : Scalar(0.5) * (lo + hi);
     }
     return theta;
   }
