@@ -45,6 +45,9 @@ Sources (at most one; none = the built-in synthetic street sequence):
     --scenes N                  number of scenes (default 10)
     --beams 128|64|32|16        LiDAR model (default 64; 128: an OS1-128-like one)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
+    --sweeps N                  LiDAR sweeps accumulated per scene (default 1): sweep k
+                                taken k metres back along the drive, merged with its pose
+    --sweep-noise "deg m"       odometry noise on those poses (default "0 0")
     --rig kitti|vehicle|side|rear|fisheye
                                 the mounting (default kitti): vehicle = clouds in a vehicle
                                 frame, camera 2.66 m from their origin, 1920x1280 distorted;
@@ -154,7 +157,8 @@ struct Args {
   std::string pcd, image, intrinsics, extrinsics, sequence;
   std::string nuscenes, nuscenes_camera = "CAM_FRONT";  // calibration.json (or its folder), channel
   std::string rig = "kitti";
-  int scenes = 10, beams = 64;
+  int scenes = 10, beams = 64, sweeps = 1;
+  std::pair<double, double> sweep_noise{0.0, 0.0};  // deg, m
   std::uint64_t seed = 0;
   std::optional<lcec::Isometry3d> initial;
   std::optional<std::pair<double, double>> initial_error;  // degrees, metres
@@ -256,7 +260,7 @@ Args parse_args(int argc, char** argv) {
   std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
   const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
-                                           "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--seed", "--initial",
+                                           "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--sweeps", "--sweep-noise", "--seed", "--initial",
                                            "--initial-error", "--prior", "--working-size", "--working-pixels", "--view-fov", "--lens-fov", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
                                            "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
@@ -293,7 +297,9 @@ Args parse_args(int argc, char** argv) {
   only_with("--image", {"pcd"}, "--pcd");
   for (const char* flag : {"--intrinsics", "--extrinsics"}) only_with(flag, {"pcd", "sequence"}, "--pcd and --sequence");
   only_with("--lens-fov", {"sequence"}, "--sequence");
-  for (const char* flag : {"--scenes", "--beams", "--rig"}) only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
+  for (const char* flag : {"--scenes", "--beams", "--rig", "--sweeps", "--sweep-noise"}) {
+    only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
+  }
   only_with("--camera", {"nuscenes"}, "--nuscenes");
   if (has("--nuscenes")) {
     args.nuscenes = given["--nuscenes"];
@@ -331,6 +337,12 @@ Args parse_args(int argc, char** argv) {
     if (has("--extrinsics")) args.extrinsics = given["--extrinsics"];
   }
   if (has("--scenes")) args.scenes = static_cast<int>(parse_integer("--scenes", given["--scenes"], 1, 1000));
+  if (has("--sweeps")) args.sweeps = static_cast<int>(parse_integer("--sweeps", given["--sweeps"], 1, 50));
+  if (has("--sweep-noise")) {
+    const std::vector<double> v = parse_numbers("--sweep-noise", given["--sweep-noise"]);
+    if (v.size() != 2 || !(v[0] >= 0) || !(v[1] >= 0)) throw UsageError("--sweep-noise: expected two numbers >= 0 (degrees, metres)");
+    args.sweep_noise = {v[0], v[1]};
+  }
   if (has("--beams")) {
     args.beams = static_cast<int>(parse_integer("--beams", given["--beams"], 16, 128));
     if (args.beams != 16 && args.beams != 32 && args.beams != 64 && args.beams != 128) {
@@ -410,9 +422,16 @@ Args parse_args(int argc, char** argv) {
 
 /// One scene as read from disk or generated.
 struct Frame {
+  Frame(std::string name_, std::vector<lcec::PointXYZI> cloud_, lcec::Image<lcec::Rgb8> image_,
+        std::vector<std::vector<lcec::PointXYZI>> extra_sweeps_ = {}, std::vector<lcec::Isometry3d> T_scene_sweeps_ = {})
+      : name(std::move(name_)), cloud(std::move(cloud_)), image(std::move(image_)), extra_sweeps(std::move(extra_sweeps_)),
+        T_scene_sweeps(std::move(T_scene_sweeps_)) {}
   std::string name;
   std::vector<lcec::PointXYZI> cloud;
   lcec::Image<lcec::Rgb8> image;
+  /// Further sweeps of the scene and the poses into its frame (--sweeps); `cloud` is the first.
+  std::vector<std::vector<lcec::PointXYZI>> extra_sweeps;
+  std::vector<lcec::Isometry3d> T_scene_sweeps;
 };
 
 /// What a source gives: the camera, the truth when known, and the frames, read one by one
@@ -607,6 +626,9 @@ Source synthetic_source(const Args& args, bool quiet) {
   options.scenes = args.scenes;
   options.seed = args.seed;
   options.lidar = lcec::sim::LidarModel::with_beams(args.beams);
+  options.sweeps = args.sweeps;
+  options.sweep_pose_noise_deg = args.sweep_noise.first;
+  options.sweep_pose_noise_m = args.sweep_noise.second;
   const lcec::sim::Rig rig = args.rig == "vehicle" ? lcec::sim::vehicle_frame_rig()
                              : args.rig == "side"  ? lcec::sim::side_camera_rig()
                              : args.rig == "rear"  ? lcec::sim::rear_camera_rig()
@@ -621,7 +643,8 @@ Source synthetic_source(const Args& args, bool quiet) {
   auto sequence = std::make_shared<lcec::sim::StreetSequence>(lcec::sim::make_street_sequence(options));
   Source source;
   source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + std::to_string(args.beams) + " beams, " +
-                       rig.name + " rig, seed " + std::to_string(args.seed);
+                       (args.sweeps > 1 ? std::to_string(args.sweeps) + " sweeps a scene, " : std::string()) + rig.name + " rig, seed " +
+                       std::to_string(args.seed);
   if (args.rig != "kitti") {
     source.nominal = rig.nominal_T_camera_cloud;
     source.lidar_origin = rig.nominal_lidar_origin;
@@ -634,8 +657,9 @@ Source synthetic_source(const Args& args, bool quiet) {
   // reads every scene twice, so it copies).
   source.read = [sequence, copy = args.pair_shift != 0](std::size_t k) {
     lcec::sim::SimScene& scene = sequence->scenes[k];
-    if (copy) return Frame{"scene " + std::to_string(k), scene.cloud, scene.image};
-    return Frame{"scene " + std::to_string(k), std::move(scene.cloud), std::move(scene.image)};
+    if (copy) return Frame{"scene " + std::to_string(k), scene.cloud, scene.image, scene.extra_sweeps, scene.T_scene_sweeps};
+    return Frame{"scene " + std::to_string(k), std::move(scene.cloud), std::move(scene.image), std::move(scene.extra_sweeps),
+                 std::move(scene.T_scene_sweeps)};
   };
   return source;
 }
@@ -854,7 +878,15 @@ int calibrate(const Source& source, Camera camera, const std::optional<lcec::Iso
     if (args.pair_shift % static_cast<int>(source.names.size()) != 0) {
       frame.image = source.read((k + static_cast<std::size_t>(args.pair_shift)) % source.names.size()).image;
     }
-    if (guess) {
+    if (!frame.extra_sweeps.empty()) {
+      std::vector<lcec::Sweep<std::vector<lcec::PointXYZI>>> sweeps{{frame.cloud, lcec::Isometry3d::Identity()}};
+      for (std::size_t s = 0; s < frame.extra_sweeps.size(); ++s) sweeps.push_back({frame.extra_sweeps[s], frame.T_scene_sweeps[s]});
+      if (guess) {
+        calibrator.add_scene(sweeps, frame.image, *guess);
+      } else {
+        calibrator.add_scene(sweeps, frame.image);
+      }
+    } else if (guess) {
       calibrator.add_scene(frame.cloud, frame.image, *guess);
     } else {
       calibrator.add_scene(frame.cloud, frame.image);

@@ -327,6 +327,64 @@ TEST_CASE("Calibrator: bad input names the scene and the fault") {
   CHECK_THROWS_AS(lcec::Calibrator<double>(sequence.camera, options), lcec::InvalidArgument);
 }
 
+TEST_CASE("Calibrator: sweeps are merged into the scene's frame by their poses, as a merged cloud would be") {
+  // Scene 0's scan split in two sweeps, the second given in a frame 1.3 m back and turned
+  // 2 deg: merged by the Calibrator it must calibrate bit for bit as merged by hand.
+  const lcec::sim::StreetSequence& sequence = street_64();
+  const std::vector<lcec::PointXYZI>& cloud = sequence.scenes[0].cloud;
+  lcec::Isometry3d T_scene_sweep = lcec::Isometry3d::Identity();
+  T_scene_sweep.linear() = Eigen::AngleAxisd(2.0 * EIGEN_PI / 180.0, Eigen::Vector3d(0.2, 0.3, 1.0).normalized()).toRotationMatrix();
+  T_scene_sweep.translation() = Eigen::Vector3d(-1.3, 0.1, 0.02);
+  std::vector<lcec::PointXYZI> first, second, merged;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    lcec::PointXYZI p = cloud[i];
+    if (i % 2 == 1) {
+      const Eigen::Vector3f q = (T_scene_sweep.inverse() * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>();
+      p = {q.x(), q.y(), q.z(), p.intensity};
+      second.push_back(p);
+    } else {
+      first.push_back(p);
+    }
+  }
+  merged = first;
+  for (const lcec::PointXYZI& p : second) {
+    const Eigen::Vector3f q = (T_scene_sweep * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>();
+    merged.push_back({q.x(), q.y(), q.z(), p.intensity});
+  }
+  lcec::CalibrationOptions options;
+  options.coarse = lcec::CoarseStage::none;  // the merge is what is tested: DPCM and PnP from a guess suffice
+  options.matching_rounds = 1;
+  lcec::Random random(11);
+  const lcec::Isometry3d guess = lcec::perturbed_pose(sequence.T_camera_lidar, 0.5, 0.05, random);
+  lcec::Calibrator<double> by_sweeps(sequence.camera, options), by_hand(sequence.camera, options);
+  using Sweep = lcec::Sweep<std::vector<lcec::PointXYZI>>;
+  const lcec::SceneReport<double> report = by_sweeps.add_scene(std::vector<Sweep>{{first, lcec::Isometry3d::Identity()}, {second, T_scene_sweep}},
+                                                               sequence.scenes[0].image, guess);
+  CHECK(report.points == cloud.size());
+  by_hand.add_scene(merged, sequence.scenes[0].image, guess);
+  const lcec::CalibrationResult<double> a = by_sweeps.solve(), b = by_hand.solve();
+  CHECK(a.status == b.status);
+  CHECK(a.correspondences == b.correspondences);
+  CHECK(same_bits(a.T_camera_lidar, b.T_camera_lidar));
+
+  // Bad sweeps are named.
+  const lcec::Image<lcec::Rgb8>& image = sequence.scenes[0].image;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { by_sweeps.add_scene(std::vector<Sweep>{}, image); }), "scene 1: no sweeps"));
+  lcec::Isometry3d nan_pose = T_scene_sweep;
+  nan_pose.translation().y() = std::numeric_limits<double>::quiet_NaN();
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { by_sweeps.add_scene(std::vector<Sweep>{{first, lcec::Isometry3d::Identity()}, {second, nan_pose}}, image); }),
+                 "scene 1: sweep 1: T_scene_sweep has a non-finite entry"));
+  lcec::Isometry3d scaled = T_scene_sweep;
+  scaled.linear() *= 1.01;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { by_sweeps.add_scene(std::vector<Sweep>{{first, scaled}}, image); }),
+                 "sweep 0: T_scene_sweep's rotation part is not a rotation"));
+  std::vector<lcec::PointXYZI> with_nan = second;
+  with_nan[3].z = std::numeric_limits<float>::infinity();
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { by_sweeps.add_scene(std::vector<Sweep>{{first, lcec::Isometry3d::Identity()}, {with_nan, T_scene_sweep}}, image); }),
+                 "sweep 1: cloud point 3 has a non-finite coordinate"));
+  CHECK(by_sweeps.size() == 1);  // the refused scenes were not stored
+}
+
 TEST_CASE("Calibrator: a scene without structure fails with a reason, not garbage") {
   // A flat ground plane and a uniform image: no depth edges, nothing to match.
   const lcec::sim::StreetSequence& sequence = street_64();

@@ -340,6 +340,52 @@ TEST_CASE("fisheye rig: images rendered through the 190 deg lens, black beyond i
   CHECK(agree >= 0.85 * in_image);
 }
 
+TEST_CASE("sweeps: taken metres back along the drive, their poses map them onto the scene's surfaces") {
+  for (const sim::Rig& rig : {sim::kitti_rig(), sim::vehicle_frame_rig()}) {
+    CAPTURE(rig.name);
+    sim::StreetOptions options = small_options();
+    rig.apply(options);
+    options.camera = rig.camera.resized(rig.camera.width() / 2, rig.camera.height() / 2);
+    options.sweeps = 3;
+    const sim::StreetSequence sequence = sim::make_street_sequence(options);
+    const sim::SimScene& scene = sequence.scenes[1];
+    REQUIRE(scene.extra_sweeps.size() == 2);
+    REQUIRE(scene.T_scene_sweeps.size() == 2);
+    for (std::size_t k = 0; k < 2; ++k) {
+      CAPTURE(k);
+      // Sweep k + 1 was taken k + 1 metres back along the LiDAR's x, seen from the clouds' frame.
+      const lcec::Isometry3d T_lidar_sweep(Eigen::Translation3d(-(static_cast<double>(k) + 1.0), 0, 0));
+      CHECK(scene.T_scene_sweeps[k].isApprox(rig.T_cloud_lidar * T_lidar_sweep * rig.T_cloud_lidar.inverse(), 1e-12));
+      CHECK_FALSE(same_cloud(scene.extra_sweeps[k], scene.cloud));
+      // Moved by its pose, the sweep lies on the surfaces the camera sees at the scene.
+      sim::SimScene moved = scene;
+      moved.cloud.clear();
+      for (const lcec::PointXYZI& p : scene.extra_sweeps[k]) {
+        const Eigen::Vector3f q = (scene.T_scene_sweeps[k] * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>();
+        moved.cloud.push_back({q.x(), q.y(), q.z(), p.intensity});
+      }
+      const auto [in_image, agree] = depth_agreement(sequence.camera, sequence, moved);
+      INFO(agree << " of " << in_image << " points agree");
+      CHECK(in_image > 1000);
+      CHECK(agree >= 0.85 * in_image);  // sweep 0: >= 0.9 (occlusions differ from a point metres back)
+    }
+  }
+  // Odometry noise moves the poses by about the stated amount; the points are the same.
+  sim::StreetOptions options = small_options();
+  options.scenes = 1;
+  options.sweeps = 2;
+  const sim::StreetSequence exact = sim::make_street_sequence(options);
+  options.sweep_pose_noise_deg = 0.05;
+  options.sweep_pose_noise_m = 0.01;
+  const sim::StreetSequence noisy = sim::make_street_sequence(options);
+  CHECK(same_cloud(exact.scenes[0].extra_sweeps[0], noisy.scenes[0].extra_sweeps[0]));
+  const lcec::CalibrationError<double> noise = lcec::calibration_error(noisy.scenes[0].T_scene_sweeps[0], exact.scenes[0].T_scene_sweeps[0]);
+  CHECK(noise.geodesic_deg == doctest::Approx(0.05).epsilon(1e-6));
+  CHECK(noise.translation_m == doctest::Approx(0.01).epsilon(1e-6));
+  options.sweeps = 0;
+  CHECK_THROWS_WITH_AS(options.validate(), doctest::Contains("sweeps must be in [1, 50]"), lcec::InvalidArgument);
+}
+
 TEST_CASE("the image: sky bright at the top, textured, with texture edges that are not depth edges") {
   const sim::StreetOptions options = small_options(true);
   const sim::StreetSequence sequence = sim::make_street_sequence(options);

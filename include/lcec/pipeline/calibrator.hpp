@@ -140,6 +140,16 @@ struct CalibrationResult {
   }
 };
 
+/// One LiDAR sweep of a scene, for add_scene's sweep accumulation: its points and the pose
+/// that maps them into the scene's frame, p_scene = T_scene_sweep * p_sweep (from the host's
+/// odometry or SLAM; identity for the sweep taken with the image, and for every sweep of a
+/// static rig). The scene's frame is the one the extrinsic is calibrated from.
+template <class Cloud>
+struct Sweep {
+  const Cloud& cloud;
+  Isometry3d T_scene_sweep = Isometry3d::Identity();
+};
+
 /// One progress message of solve(): `scene` is -1 for a message about all scenes.
 struct CalibrationProgress {
   std::string stage;
@@ -242,6 +252,19 @@ class Calibrator {
     return store(cloud, image, initial_guess);
   }
 
+  /// A scene whose scan is several sweeps merged into the scene's frame (see Sweep): a sparse
+  /// LiDAR's sweeps along a trajectory, or a static rig's, fill the scan lines' gaps.
+  /// Throws InvalidArgument (naming the scene and the sweep) for no sweeps, a pose that is not
+  /// finite or not rigid, and what the one-cloud add_scene refuses.
+  template <class Cloud>
+  SceneReport<Scalar> add_scene(const std::vector<Sweep<Cloud>>& sweeps, const Image<Rgb8>& image) {
+    return store_sweeps(sweeps, image, std::nullopt);
+  }
+  template <class Cloud>
+  SceneReport<Scalar> add_scene(const std::vector<Sweep<Cloud>>& sweeps, const Image<Rgb8>& image, const Isometry3<Scalar>& initial_guess) {
+    return store_sweeps(sweeps, image, initial_guess);
+  }
+
   std::size_t size() const noexcept { return scenes_.size(); }
   const CalibrationOptions& options() const noexcept { return options_; }
   const Camera& camera() const noexcept { return camera_; }
@@ -259,17 +282,50 @@ class Calibrator {
  private:
   using Scene = detail::CalibrationScene<Scalar>;
 
+  std::string scene_name() const { return "Calibrator::add_scene: scene " + std::to_string(scenes_.size()); }
+
+  /// Appends `cloud`'s points, moved by T (none: as they are), to `points`; `what` names the
+  /// cloud in errors.
   template <class Cloud>
-  SceneReport<Scalar> store(const Cloud& cloud, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess) {
-    const std::string name = "Calibrator::add_scene: scene " + std::to_string(scenes_.size());
-    Scene scene;
+  static void append_points(const Cloud& cloud, const std::optional<Isometry3d>& T, const std::string& what, std::vector<PointXYZI>& points) {
     std::size_t i = 0;
     for (const auto& p : cloud) {
-      const Eigen::Vector3f xyz = point_xyz<float>(p);
-      if (!all_finite(xyz)) throw InvalidArgument(name + ": cloud point " + std::to_string(i) + " has a non-finite coordinate");
-      scene.cloud.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
+      Eigen::Vector3f xyz = point_xyz<float>(p);
+      if (!all_finite(xyz)) throw InvalidArgument(what + " point " + std::to_string(i) + " has a non-finite coordinate");
+      if (T) xyz = (*T * xyz.cast<double>()).template cast<float>();
+      points.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
       ++i;
     }
+  }
+
+  template <class Cloud>
+  SceneReport<Scalar> store_sweeps(const std::vector<Sweep<Cloud>>& sweeps, const Image<Rgb8>& image,
+                                   const std::optional<Isometry3<Scalar>>& guess) {
+    const std::string name = scene_name();
+    if (sweeps.empty()) throw InvalidArgument(name + ": no sweeps");
+    std::vector<PointXYZI> points;
+    for (std::size_t k = 0; k < sweeps.size(); ++k) {
+      const std::string sweep = name + ": sweep " + std::to_string(k);
+      const Isometry3d& T = sweeps[k].T_scene_sweep;
+      if (!all_finite(T.matrix())) throw InvalidArgument(sweep + ": T_scene_sweep has a non-finite entry");
+      if (!is_rotation(Eigen::Matrix3d(T.linear()), 1e-6)) throw InvalidArgument(sweep + ": T_scene_sweep's rotation part is not a rotation");
+      append_points(sweeps[k].cloud, T.isApprox(Isometry3d::Identity(), 0.0) ? std::nullopt : std::optional<Isometry3d>(T), sweep + ": cloud", points);
+    }
+    return store_points(std::move(points), image, guess, name);
+  }
+
+  template <class Cloud>
+  SceneReport<Scalar> store(const Cloud& cloud, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess) {
+    const std::string name = scene_name();
+    std::vector<PointXYZI> points;
+    append_points(cloud, std::nullopt, name + ": cloud", points);
+    return store_points(std::move(points), image, guess, name);
+  }
+
+  SceneReport<Scalar> store_points(std::vector<PointXYZI> points, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess,
+                                   const std::string& name) {
+    Scene scene;
+    scene.cloud = std::move(points);
     if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
     detail::check_image_size(image, camera_, name.c_str());
     if (guess && !all_finite(guess->matrix())) throw InvalidArgument(name + ": the initial guess has a non-finite entry");

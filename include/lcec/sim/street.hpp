@@ -628,6 +628,15 @@ struct StreetOptions {
   /// frame; a vehicle frame puts the sensor metres from the cloud's origin).
   Isometry3d T_cloud_lidar = Isometry3d::Identity();
   double scene_spacing_m = 7.0;
+  /// LiDAR sweeps per scene (sweep accumulation): sweep k > 0 is taken k * sweep_spacing_m
+  /// behind the scene's pose along its heading (earlier on the drive: 1 m is 10 Hz at
+  /// 36 km/h); SimScene::extra_sweeps holds them with their poses.
+  int sweeps = 1;
+  double sweep_spacing_m = 1.0;
+  /// Odometry noise on the sweeps' poses: a rotation of this many degrees about a random axis
+  /// and a shift of this many metres in a random direction, per sweep k > 0.
+  double sweep_pose_noise_deg = 0.0;
+  double sweep_pose_noise_m = 0.0;
   double lidar_height_m = 1.73;
   double image_noise = 2.0;  // standard deviation of the pixel noise, 8-bit units
   // Camera rays per pixel and axis: n x n rays average into the colour (anti-aliased
@@ -654,6 +663,11 @@ struct StreetOptions {
       throw InvalidArgument("StreetOptions::T_cloud_lidar must be finite with a rotation part");
     }
     if (!std::isfinite(scene_spacing_m) || !(scene_spacing_m > 0)) throw InvalidArgument("StreetOptions::scene_spacing_m must be finite and > 0");
+    if (sweeps < 1 || sweeps > 50) throw InvalidArgument("StreetOptions::sweeps must be in [1, 50], got " + std::to_string(sweeps));
+    if (!std::isfinite(sweep_spacing_m) || !(sweep_spacing_m >= 0)) throw InvalidArgument("StreetOptions::sweep_spacing_m must be finite and >= 0");
+    if (!std::isfinite(sweep_pose_noise_deg) || !(sweep_pose_noise_deg >= 0) || !std::isfinite(sweep_pose_noise_m) || !(sweep_pose_noise_m >= 0)) {
+      throw InvalidArgument("StreetOptions::sweep_pose_noise_deg and sweep_pose_noise_m must be finite and >= 0");
+    }
     if (!std::isfinite(lidar_height_m) || !(lidar_height_m > 0.2 && lidar_height_m < 5.0)) {
       throw InvalidArgument("StreetOptions::lidar_height_m must be in (0.2, 5) m");
     }
@@ -672,6 +686,11 @@ struct SimScene {
   Image<Rgb8> image;
   Image<float> depth;
   Isometry3d T_world_lidar = Isometry3d::Identity();
+  /// With StreetOptions::sweeps > 1: the further sweeps (in the clouds' frame, each its own)
+  /// and T_scene_sweeps[k], the pose (with the options' noise) that maps extra_sweeps[k] into
+  /// this scene's clouds' frame; `cloud` is the sweep taken with the image.
+  std::vector<std::vector<PointXYZI>> extra_sweeps;
+  std::vector<Isometry3d> T_scene_sweeps;
 };
 
 struct StreetSequence {
@@ -835,17 +854,37 @@ inline StreetSequence make_street_sequence(const StreetOptions& options = {}) {
   sequence.T_camera_lidar = options.T_camera_lidar * options.T_cloud_lidar.inverse();
   const std::vector<Isometry3d> poses = street_trajectory(options);
   const bool moved = !options.T_cloud_lidar.isApprox(Isometry3d::Identity(), 0.0);
+  const auto to_cloud_frame = [&](std::vector<PointXYZI>& cloud) {
+    if (!moved) return;
+    const Eigen::Matrix3f R = options.T_cloud_lidar.linear().cast<float>();
+    const Eigen::Vector3f t = options.T_cloud_lidar.translation().cast<float>();
+    for (PointXYZI& p : cloud) {
+      const Eigen::Vector3f q = R * Eigen::Vector3f(p.x, p.y, p.z) + t;
+      p.x = q.x();
+      p.y = q.y();
+      p.z = q.z();
+    }
+  };
   for (std::size_t i = 0; i < poses.size(); ++i) {
     SimScene scene = render_scene(world, poses[i], options, detail::mix_seed(options.seed, 100 + i));
-    if (moved) {
-      const Eigen::Matrix3f R = options.T_cloud_lidar.linear().cast<float>();
-      const Eigen::Vector3f t = options.T_cloud_lidar.translation().cast<float>();
-      for (PointXYZI& p : scene.cloud) {
-        const Eigen::Vector3f q = R * Eigen::Vector3f(p.x, p.y, p.z) + t;
-        p.x = q.x();
-        p.y = q.y();
-        p.z = q.z();
+    to_cloud_frame(scene.cloud);
+    Random pose_noise(detail::mix_seed(options.seed, 300 + i));
+    for (int k = 1; k < options.sweeps; ++k) {
+      Isometry3d T_lidar_sweep = Isometry3d::Identity();  // the sweep's LiDAR pose in the scene's LiDAR frame
+      T_lidar_sweep.translation() = Eigen::Vector3d(-k * options.sweep_spacing_m, 0, 0);
+      SimScene sweep;
+      scan_lidar(world, poses[i] * T_lidar_sweep, options.lidar, detail::mix_seed(options.seed, 1000 * (i + 1) + static_cast<std::size_t>(k)), sweep);
+      to_cloud_frame(sweep.cloud);
+      Isometry3d T_scene_sweep = options.T_cloud_lidar * T_lidar_sweep * options.T_cloud_lidar.inverse();
+      if (options.sweep_pose_noise_deg > 0 || options.sweep_pose_noise_m > 0) {
+        const auto direction = [&] { return Eigen::Vector3d(pose_noise.normal(), pose_noise.normal(), pose_noise.normal()).normalized(); };
+        Isometry3d noise = Isometry3d::Identity();
+        noise.linear() = Eigen::AngleAxisd(options.sweep_pose_noise_deg * double(EIGEN_PI) / 180.0, direction()).toRotationMatrix();
+        noise.translation() = options.sweep_pose_noise_m * direction();
+        T_scene_sweep = noise * T_scene_sweep;
       }
+      scene.extra_sweeps.push_back(std::move(sweep.cloud));
+      scene.T_scene_sweeps.push_back(T_scene_sweep);
     }
     sequence.scenes.push_back(std::move(scene));
   }
