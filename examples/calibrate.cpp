@@ -43,10 +43,14 @@ Calibrates T_camera_lidar (p_camera = R p_lidar + t) from LiDAR scans and camera
 Sources (at most one; none = the built-in synthetic street sequence):
   (none)                      synthetic scenes with known ground truth:
     --scenes N                  number of scenes (default 10)
-    --beams 128|64|32|16        LiDAR model (default 64; 128: an OS1-128-like one)
+    --beams 128|64|32|16        spinning LiDAR model (default 64; 128: an OS1-128-like one)
+    --lidar spinning|livox      livox = a non-repetitive rosette scan, Avia-like (six
+                                lasers over a 70 deg cone, 24k points a 0.1 s sweep)
     --seed S                    scene seed, also the seed of --initial-error (default 0)
     --sweeps N                  LiDAR sweeps accumulated per scene (default 1): sweep k
-                                taken k metres back along the drive, merged with its pose
+                                taken k --sweep-spacing metres back along the drive (and,
+                                for livox, 0.1 s earlier each), merged with its pose
+    --sweep-spacing M           metres between sweeps (default 1; 0 = a static rig)
     --sweep-noise "deg m"       odometry noise on those poses (default "0 0")
     --rig kitti|vehicle|side|rear|fisheye
                                 the mounting (default kitti): vehicle = clouds in a vehicle
@@ -105,6 +109,10 @@ Stages:
                               (default), refinement only, or off
   --rounds N                  DPCM + multi-scene PnP rounds (default 2)
   --edge-weight W             weight of the dense edge term in the joint refinement (default 0)
+  --scan spinning|non-repetitive
+                              the LiDAR's scan: non-repetitive (a Livox-style rosette, no
+                              rings) finds the LiDAR edges at half resolution and sets the
+                              edge weight to 3 (default spinning; --lidar livox implies it)
   --views auto|N              virtual views per pathway: auto = Eq. (4), N = a fixed count
   --segmenter graph           the segmenter (graph: Felzenszwalb-Huttenlocher, the only one)
   --working-size N            longest image side of the image-side stages (default 1280;
@@ -158,6 +166,8 @@ struct Args {
   std::string nuscenes, nuscenes_camera = "CAM_FRONT";  // calibration.json (or its folder), channel
   std::string rig = "kitti";
   int scenes = 10, beams = 64, sweeps = 1;
+  bool livox = false;
+  double sweep_spacing_m = 1.0;
   std::pair<double, double> sweep_noise{0.0, 0.0};  // deg, m
   std::uint64_t seed = 0;
   std::optional<lcec::Isometry3d> initial;
@@ -260,8 +270,8 @@ Args parse_args(int argc, char** argv) {
   std::map<std::string, std::string> given;  // flag -> value, to refuse repeats and check combinations
   const std::vector<std::string> switches = {"--quiet", "--help", "--check"};
   const std::vector<std::string> valued = {"--kitti-raw", "--kitti360", "--kitti-object", "--pcd", "--image", "--intrinsics",
-                                           "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--sweeps", "--sweep-noise", "--seed", "--initial",
-                                           "--initial-error", "--prior", "--working-size", "--working-pixels", "--view-fov", "--lens-fov", "--coarse", "--rounds", "--edge-weight", "--views", "--segmenter",
+                                           "--extrinsics", "--nuscenes", "--sequence", "--camera", "--rig", "--frames", "--ids", "--scenes", "--beams", "--lidar", "--sweeps", "--sweep-spacing", "--sweep-noise", "--seed", "--initial",
+                                           "--initial-error", "--prior", "--working-size", "--working-pixels", "--view-fov", "--lens-fov", "--coarse", "--rounds", "--edge-weight", "--scan", "--views", "--segmenter",
                                            "--threads", "--output", "--pair-shift", "--focal-scale"};
   const auto is_one_of = [](const std::string& s, const std::vector<std::string>& list) {
     return std::find(list.begin(), list.end(), s) != list.end();
@@ -297,7 +307,7 @@ Args parse_args(int argc, char** argv) {
   only_with("--image", {"pcd"}, "--pcd");
   for (const char* flag : {"--intrinsics", "--extrinsics"}) only_with(flag, {"pcd", "sequence"}, "--pcd and --sequence");
   only_with("--lens-fov", {"sequence"}, "--sequence");
-  for (const char* flag : {"--scenes", "--beams", "--rig", "--sweeps", "--sweep-noise"}) {
+  for (const char* flag : {"--scenes", "--beams", "--lidar", "--rig", "--sweeps", "--sweep-spacing", "--sweep-noise"}) {
     only_with(flag, {"synthetic"}, "the built-in synthetic sequence (no source)");
   }
   only_with("--camera", {"nuscenes"}, "--nuscenes");
@@ -349,6 +359,16 @@ Args parse_args(int argc, char** argv) {
       throw UsageError("--beams: must be 128, 64, 32 or 16, got " + given["--beams"]);
     }
   }
+  if (has("--lidar")) {
+    if (!is_one_of(given["--lidar"], {"spinning", "livox"})) throw UsageError("--lidar: must be spinning or livox, got '" + given["--lidar"] + "'");
+    args.livox = given["--lidar"] == "livox";
+    if (args.livox && has("--beams")) throw UsageError("--beams applies only to --lidar spinning");
+  }
+  if (has("--sweep-spacing")) {
+    const std::vector<double> v = parse_numbers("--sweep-spacing", given["--sweep-spacing"]);
+    if (v.size() != 1 || !(v[0] >= 0 && v[0] <= 100)) throw UsageError("--sweep-spacing: expected one number in [0, 100] (metres)");
+    args.sweep_spacing_m = v[0];
+  }
   if (has("--seed")) {
     args.seed = static_cast<std::uint64_t>(parse_integer("--seed", given["--seed"], 0, std::numeric_limits<long long>::max()));
   }
@@ -373,6 +393,11 @@ Args parse_args(int argc, char** argv) {
   }
 
   lcec::CalibrationOptions& options = args.options;
+  if (has("--scan") && !is_one_of(given["--scan"], {"spinning", "non-repetitive"})) {
+    throw UsageError("--scan: must be spinning or non-repetitive, got '" + given["--scan"] + "'");
+  }
+  // The preset first: the explicit flags below override it.
+  if (has("--scan") ? given["--scan"] == "non-repetitive" : args.livox) options = lcec::non_repetitive_scan_options(options);
   if (has("--pair-shift")) args.pair_shift = static_cast<int>(parse_integer("--pair-shift", given["--pair-shift"], 0, 100000));
   if (has("--focal-scale")) {
     args.focal_scale = parse_double("--focal-scale", given["--focal-scale"]);
@@ -625,8 +650,9 @@ Source synthetic_source(const Args& args, bool quiet) {
   lcec::sim::StreetOptions options;
   options.scenes = args.scenes;
   options.seed = args.seed;
-  options.lidar = lcec::sim::LidarModel::with_beams(args.beams);
+  options.lidar = args.livox ? lcec::sim::LidarModel::livox_rosette() : lcec::sim::LidarModel::with_beams(args.beams);
   options.sweeps = args.sweeps;
+  options.sweep_spacing_m = args.sweep_spacing_m;
   options.sweep_pose_noise_deg = args.sweep_noise.first;
   options.sweep_pose_noise_m = args.sweep_noise.second;
   const lcec::sim::Rig rig = args.rig == "vehicle" ? lcec::sim::vehicle_frame_rig()
@@ -639,10 +665,11 @@ Source synthetic_source(const Args& args, bool quiet) {
   const int longest_side = options.fisheye ? std::max(options.fisheye->width(), options.fisheye->height())
                                           : std::max(options.camera.width(), options.camera.height());
   if (longest_side > 1280) options.supersample = 1;
-  if (!quiet) std::cerr << "generating " << args.scenes << " synthetic scenes (" << args.beams << " beams, seed " << args.seed << ")\n";
+  const std::string lidar = args.livox ? "Livox-like rosette" : std::to_string(args.beams) + " beams";
+  if (!quiet) std::cerr << "generating " << args.scenes << " synthetic scenes (" << lidar << ", seed " << args.seed << ")\n";
   auto sequence = std::make_shared<lcec::sim::StreetSequence>(lcec::sim::make_street_sequence(options));
   Source source;
-  source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + std::to_string(args.beams) + " beams, " +
+  source.description = "synthetic street, " + std::to_string(args.scenes) + " scenes, " + lidar + ", " +
                        (args.sweeps > 1 ? std::to_string(args.sweeps) + " sweeps a scene, " : std::string()) + rig.name + " rig, seed " +
                        std::to_string(args.seed);
   if (args.rig != "kitti") {

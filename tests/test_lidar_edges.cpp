@@ -10,10 +10,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <doctest/doctest.h>
 #include <limits>
 #include <list>
 #include <set>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -21,8 +23,10 @@
 #include "lcec/alignment/lidar_edges.hpp"
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/random.hpp"
 #include "lcec/io/kitti.hpp"
 #include "lcec/io/lidar_bin.hpp"
+#include "lcec/pipeline/calibration_options.hpp"
 #include "lcec/projection/layout.hpp"
 #include "test_data.hpp"
 #include "test_helpers.hpp"
@@ -323,6 +327,91 @@ TEST_CASE_TEMPLATE("lidar_edges: linearity filter and min_points on clutter", S,
   CHECK(found == 2);
 }
 
+// `count` rays at uniformly random positions of the view enlarged by kMargin (no rows: a
+// rosette-like scan), each hitting rectangle r or the wall at 20 m.
+template <class S>
+Cloud<S> scattered_scene(const Rect& r, int count, std::uint64_t seed) {
+  const double f = 100, cx = 79.5 + kMargin, cy = 59.5 + kMargin;
+  lcec::Random rng(seed);
+  Cloud<S> cloud;
+  for (int k = 0; k < count; ++k) {
+    const double u = rng.uniform(-0.5, 160 + 2 * kMargin - 0.5), v = rng.uniform(-0.5, 120 + 2 * kMargin - 0.5);
+    const Eigen::Vector3d ray((u - cx) / f, (v - cy) / f, 1.0);
+    const Eigen::Vector3d hit = ray * r.z;
+    const bool on_rect = hit.x() >= r.x0 && hit.x() <= r.x1 && hit.y() >= r.y0 && hit.y() <= r.y1;
+    cloud.push_back(to_lidar<S>(ray * (on_rect ? r.z : 20.0)));
+  }
+  return cloud;
+}
+
+TEST_CASE_TEMPLATE("lidar_edges: detection_scale finds the edges of the view scaled by it, at full-resolution positions", S, float, double) {
+  // A point per ~16 view pixels, scattered: at full resolution the rows hardly hold two
+  // points close enough to compare.
+  const Cloud<S> cloud = scattered_scene<S>(kCentre, 2000, 3);
+  const auto camera = real_camera<S>();
+  const lcec::Isometry3<S> T = lcec::front_facing_rotation<S>();
+  lcec::LidarEdgeOptions full;
+  full.margin_px = kMargin;
+  lcec::LidarEdgeOptions coarse = full;
+  coarse.detection_scale = 0.5;
+  // The twin: the camera itself halved, with half the margin; the PCA radius is in the
+  // detection grid's pixels in both.
+  lcec::LidarEdgeOptions halved = full;
+  halved.margin_px = kMargin / 2;
+  const lcec::LidarEdges<S> found = lcec::lidar_edges(cloud, camera, T, coarse);
+  const lcec::LidarEdges<S> twin = lcec::lidar_edges(cloud, camera.scaled(S(0.5)), T, halved);
+  REQUIRE(found.size() == twin.size());
+  CHECK(found.detected == twin.detected);
+  const double tolerance = std::is_same<S, float>::value ? 1e-3 : 1e-9;
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    CAPTURE(k);
+    CHECK(found.indices[k] == twin.indices[k]);
+    // Pixel centres kept: u_full + 0.5 = 2 (u_half + 0.5).
+    CHECK(std::abs(double(found.pixels[k].x()) - (2.0 * double(twin.pixels[k].x()) + 0.5)) < tolerance * 100);
+    CHECK(std::abs(double(found.pixels[k].y()) - (2.0 * double(twin.pixels[k].y()) + 0.5)) < tolerance * 100);
+    CHECK((found.points_lidar[k] - twin.points_lidar[k]).norm() < S(tolerance * 10));
+    CHECK((found.directions[k] - twin.directions[k]).norm() < S(tolerance * 10));
+    CHECK(std::abs(double(found.linearity[k] - twin.linearity[k])) < tolerance * 10);
+  }
+}
+
+TEST_CASE("lidar_edges: on a scan without rows, detection at half resolution keeps the edge points on the sides") {
+  // A point per ~16 view pixels, scattered (10 scans): at full resolution a quarter of the
+  // edge points found are off the rectangle's sides (columns 78.5 and 118.5: false jumps
+  // between points of different rows); on the half-resolution grid the points are adjacent.
+  const auto camera = real_camera<double>();
+  const lcec::Isometry3d T = lcec::front_facing_rotation<double>();
+  const auto on_sides = [&](double scale) {
+    lcec::LidarEdgeOptions o;
+    o.margin_px = kMargin;
+    o.detection_scale = scale;
+    std::size_t found = 0, near_side = 0;
+    for (std::uint64_t seed = 0; seed < 10; ++seed) {
+      const lcec::LidarEdges<double> edges = lcec::lidar_edges(scattered_scene<double>(kCentre, 2000, seed), camera, T, o);
+      found += edges.size();
+      for (const Eigen::Vector2d& uv : edges.pixels) near_side += std::min(std::abs(uv.x() - 78.5), std::abs(uv.x() - 118.5)) < 4.0;
+    }
+    return std::make_pair(found, static_cast<double>(near_side) / static_cast<double>(std::max<std::size_t>(found, 1)));
+  };
+  const auto [full_found, full_fraction] = on_sides(1.0);
+  const auto [half_found, half_fraction] = on_sides(0.5);
+  INFO("full resolution: " << full_found << " points, " << full_fraction << " on the sides; half: " << half_found << ", " << half_fraction);
+  CHECK(half_found >= 100u);
+  CHECK(half_fraction >= 0.9);
+  CHECK(half_fraction > full_fraction + 0.05);
+}
+
+TEST_CASE("non_repetitive_scan_options: half-resolution LiDAR edges and the edge term, the rest as given") {
+  lcec::CalibrationOptions given;
+  given.matching_rounds = 3;
+  const lcec::CalibrationOptions o = lcec::non_repetitive_scan_options(given);
+  CHECK(o.edges.lidar.detection_scale == 0.5);
+  CHECK(o.edge_term_weight == 3.0);
+  CHECK(o.matching_rounds == 3);
+  CHECK_NOTHROW(o.validate());
+  CHECK(lcec::CalibrationOptions{}.edges.lidar.detection_scale == 1.0);
+}
+
 TEST_CASE("orientation_bin: the normal's bin with image_edges' convention") {
   // Vertical tangent -> horizontal normal -> bin 0, the bin of a horizontal gradient (gx, 0).
   CHECK(lcec::orientation_bin(Eigen::Vector2d(0, 1), 8) == 0);
@@ -387,6 +476,8 @@ TEST_CASE("lidar_edges: bad input throws InvalidArgument naming it") {
   CHECK(contains(with([](lcec::LidarEdgeOptions& o) { o.min_linearity = 1.5; }), "min_linearity"));
   CHECK(contains(with([](lcec::LidarEdgeOptions& o) { o.min_linearity = std::numeric_limits<double>::quiet_NaN(); }), "min_linearity"));
   CHECK(contains(with([](lcec::LidarEdgeOptions& o) { o.min_points = -1; }), "min_points"));
+  CHECK(contains(with([](lcec::LidarEdgeOptions& o) { o.detection_scale = 0; }), "detection_scale"));
+  CHECK(contains(with([](lcec::LidarEdgeOptions& o) { o.detection_scale = 1.5; }), "detection_scale"));
 
   const Cloud<double> empty;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { lcec::lidar_edges(empty, camera, T); }), "empty"));

@@ -273,6 +273,103 @@ TEST_CASE("points per scan for 128, 64, 32 and 16 beams") {
   CHECK(360.0 / hdl64.azimuth_steps == doctest::Approx(0.1728).epsilon(1e-3));
 }
 
+/// Of the 0.5 x 0.5 deg cells (in the plane of the rays' angles from the x axis) wholly inside
+/// a 30 deg cone, the fraction some ray falls in.
+double rosette_coverage(const std::vector<Eigen::Vector3d>& rays) {
+  const double cell_deg = 0.5;
+  const int half = 60;  // cells from the axis to 30 deg
+  std::vector<char> hit(static_cast<std::size_t>(4 * half * half), 0);
+  for (const Eigen::Vector3d& d : rays) {
+    const double angle = std::acos(std::clamp(d.x(), -1.0, 1.0)) / kDeg / cell_deg, azimuth = std::atan2(d.z(), d.y());
+    const int i = static_cast<int>(std::floor(angle * std::cos(azimuth))) + half, j = static_cast<int>(std::floor(angle * std::sin(azimuth))) + half;
+    if (i >= 0 && i < 2 * half && j >= 0 && j < 2 * half) hit[static_cast<std::size_t>(j * 2 * half + i)] = 1;
+  }
+  int inside = 0, covered = 0;
+  for (int j = 0; j < 2 * half; ++j) {
+    for (int i = 0; i < 2 * half; ++i) {
+      if (std::hypot(i + 0.5 - half, j + 0.5 - half) > half - 1) continue;
+      ++inside;
+      covered += hit[static_cast<std::size_t>(j * 2 * half + i)];
+    }
+  }
+  return double(covered) / inside;
+}
+
+TEST_CASE("the rosette LiDAR: rays inside its cone, a pattern that does not repeat, coverage that grows with integration") {
+  const sim::LidarModel livox = sim::LidarModel::livox_rosette();
+  REQUIRE(livox.rosette);
+  CHECK_NOTHROW(livox.validate());
+  std::vector<Eigen::Vector3d> rays, later;
+  std::vector<std::uint16_t> ring;
+  livox.rays(0.0, rays, ring);
+  REQUIRE(rays.size() == 24000);  // 240k points/s over 0.1 s
+  REQUIRE(ring.size() == rays.size());
+  double widest = 0;
+  for (std::size_t k = 0; k < rays.size(); ++k) {
+    CHECK(rays[k].norm() == doctest::Approx(1.0).epsilon(1e-12));
+    widest = std::max(widest, std::acos(std::clamp(rays[k].x(), -1.0, 1.0)) / kDeg);
+    CHECK(ring[k] == k / 4000);  // laser by laser
+  }
+  CHECK(widest <= 35.2 + 1e-9);
+  CHECK(widest > 35.0);  // the rim is reached
+
+  // The next sweep fires elsewhere: most of its rays are > 0.05 deg from every ray of this one.
+  livox.rays(0.1, later, ring);
+  int elsewhere = 0;
+  for (std::size_t k = 0; k < later.size(); k += 20) {
+    double nearest = 1e9;
+    for (const Eigen::Vector3d& d : rays) nearest = std::min(nearest, (d - later[k]).norm());
+    elsewhere += nearest > 0.05 * kDeg;
+  }
+  CHECK(elsewhere > 0.9 * static_cast<double>(later.size() / 20));
+
+  // Coverage of 0.5 deg cells: about 70 % in 0.1 s, all but a few in 0.3 s.
+  const double one_sweep = rosette_coverage(rays);
+  std::vector<Eigen::Vector3d> three = rays;
+  for (int k = 1; k < 3; ++k) {
+    livox.rays(0.1 * k, later, ring);
+    three.insert(three.end(), later.begin(), later.end());
+  }
+  const double three_sweeps = rosette_coverage(three);
+  INFO("coverage " << one_sweep << " in one sweep, " << three_sweeps << " in three");
+  CHECK(one_sweep > 0.5);
+  CHECK(one_sweep < 0.85);
+  CHECK(three_sweeps > 0.98);
+
+  // Scanned: points only inside the cone, rings are lasers.
+  const sim::StreetWorld world = sim::make_street_world(80.0, 0);
+  sim::SimScene scene;
+  sim::scan_lidar(world, sim::street_trajectory(sim::StreetOptions{})[0], livox, 0, scene);
+  CHECK(scene.cloud.size() > 12000);  // the rays above the street's buildings see the sky
+  CHECK(scene.cloud.size() <= 24000);
+  int outside = 0;
+  for (std::size_t k = 0; k < scene.cloud.size(); ++k) {
+    const lcec::PointXYZI& p = scene.cloud[k];
+    outside += std::acos(p.x / std::sqrt(double(p.x) * p.x + double(p.y) * p.y + double(p.z) * p.z)) > 35.2 * kDeg + 1e-5 || scene.rings[k] >= 6;
+  }
+  CHECK(outside == 0);
+}
+
+TEST_CASE("a static rosette rig: sweeps with identity poses that fill the pattern in") {
+  sim::StreetOptions options = small_options();
+  options.scenes = 1;
+  options.lidar = sim::LidarModel::livox_rosette();
+  options.lidar.range_noise_m = 0;
+  options.sweeps = 3;
+  options.sweep_spacing_m = 0;
+  const sim::StreetSequence sequence = sim::make_street_sequence(options);
+  const sim::SimScene& scene = sequence.scenes[0];
+  REQUIRE(scene.extra_sweeps.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    CHECK(scene.T_scene_sweeps[k].isApprox(lcec::Isometry3d::Identity(), 0.0));
+    REQUIRE(!scene.extra_sweeps[k].empty());
+    // A different pattern of the same scene: its first point is not the main sweep's.
+    const lcec::PointXYZI& a = scene.extra_sweeps[k][0];
+    const lcec::PointXYZI& b = scene.cloud[0];
+    CHECK(std::abs(a.x - b.x) + std::abs(a.y - b.y) + std::abs(a.z - b.z) > 1e-3f);
+  }
+}
+
 TEST_CASE("LiDAR points project onto camera pixels of the same depth") {
   const sim::StreetOptions options = small_options();
   const sim::StreetSequence sequence = sim::make_street_sequence(options);
@@ -459,6 +556,17 @@ TEST_CASE("bad options are rejected with the field's name") {
   CHECK(contains(message([](sim::StreetOptions& o) { o.lidar.range_noise_m = -1; }), "range_noise_m"));
   CHECK(contains(message([](sim::StreetOptions& o) { o.lidar.intensity_noise = std::nan(""); }), "intensity_noise"));
   CHECK(contains(message_of<lcec::InvalidArgument>([] { (void)sim::LidarModel::with_beams(8); }), "beams"));
+  const auto rosette_message = [&](const auto& mutate) {
+    return message([&](sim::StreetOptions& o) {
+      o.lidar = sim::LidarModel::livox_rosette();
+      mutate(*o.lidar.rosette);
+    });
+  };
+  CHECK(contains(rosette_message([](sim::RosettePattern& r) { r.fov_deg = 180; }), "lidar: LidarModel::rosette.fov_deg"));
+  CHECK(contains(rosette_message([](sim::RosettePattern& r) { r.lasers = 0; }), "rosette.lasers"));
+  CHECK(contains(rosette_message([](sim::RosettePattern& r) { r.integration_s = std::nan(""); }), "integration_s"));
+  CHECK(contains(rosette_message([](sim::RosettePattern& r) { r.points_per_second = 1e12; }), "points_per_second"));
+  CHECK(contains(rosette_message([](sim::RosettePattern& r) { r.prism2_hz = r.prism1_hz; }), "prism1_hz"));
   CHECK(contains(message_of<lcec::InvalidArgument>([] { (void)sim::make_street_world(-1.0, 0); }), "length_m"));
   sim::StreetOptions bad;
   bad.scenes = -2;

@@ -75,6 +75,12 @@ struct LidarEdgeOptions {
   /// Move each edge point to the column halfway to the background pixel across its jump when
   /// empty pixels separate them (where the silhouette is); off keeps the foreground point.
   bool centre_on_gap = true;
+  /// The depth jumps are found in the view rendered at this fraction of its resolution, in
+  /// (0, 1]; positions stay exact projections in the full-resolution view, and the PCA radius
+  /// grows by 1 / detection_scale. A scan with no row structure (a rosette) puts its points
+  /// several pixels apart in both directions: neither the row comparison nor the column
+  /// densification then finds neighbours, and a coarser grid makes them adjacent.
+  double detection_scale = 1.0;
 
   void validate() const {
     if (margin_px < 0 || margin_px > 10000) {
@@ -92,6 +98,9 @@ struct LidarEdgeOptions {
       throw InvalidArgument("LidarEdgeOptions::min_linearity must be in [0, 1], got " + std::to_string(min_linearity));
     }
     if (min_points < 0) throw InvalidArgument("LidarEdgeOptions::min_points must be >= 0, got " + std::to_string(min_points));
+    if (!(detection_scale > 0 && detection_scale <= 1)) {
+      throw InvalidArgument("LidarEdgeOptions::detection_scale must be in (0, 1], got " + std::to_string(detection_scale));
+    }
   }
 };
 
@@ -176,9 +185,20 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   const Scalar ms = static_cast<Scalar>(m);
   const PinholeCamera<Scalar> view_camera(camera.fx(), camera.fy(), camera.cx() + ms, camera.cy() + ms, camera.width() + 2 * m,
                                           camera.height() + 2 * m);
-  const VirtualView<Scalar>& view = renderer.render(cloud, view_camera, T_view_lidar, options.render);
-  const std::vector<EdgePoint<Scalar>> found = lidar_edge_points(view, options.jumps);
+  const bool coarse = options.detection_scale < 1;
+  const PinholeCamera<Scalar> detection_camera = coarse ? view_camera.scaled(static_cast<Scalar>(options.detection_scale)) : view_camera;
+  const VirtualView<Scalar>& view = renderer.render(cloud, detection_camera, T_view_lidar, options.render);
+  std::vector<EdgePoint<Scalar>> found = lidar_edge_points(view, options.jumps);
   const std::size_t n = found.size();
+  if (coarse) {  // detection pixels -> full-resolution view pixels (pixel centres kept)
+    const Scalar sx = view_camera.fx() / detection_camera.fx(), sy = view_camera.fy() / detection_camera.fy();
+    const auto up = [](Scalar v, Scalar factor) { return (v + Scalar(0.5)) * factor - Scalar(0.5); };
+    for (EdgePoint<Scalar>& e : found) {
+      e.pixel = Vec2(up(e.pixel.x(), sx), up(e.pixel.y(), sy));
+      e.background_x = up(e.background_x, sx);
+      e.background_y = up(e.background_y, sy);
+    }
+  }
 
   // The LiDAR points of the edges, in one pass over the cloud (any range).
   std::vector<std::size_t> by_index(n);
@@ -203,8 +223,9 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     // foreground pixel: no move.
     const Isometry3<Scalar> T_lidar_view = T_view_lidar.inverse();
     for (std::size_t k = 0; k < n; ++k) {
-      const bool column_gap = std::abs(found[k].background_x - found[k].pixel.x()) > Scalar(1);
-      const bool row_gap = std::abs(found[k].background_y - found[k].pixel.y()) > Scalar(1);
+      const Scalar adjacent = Scalar(1) / static_cast<Scalar>(options.detection_scale) + Scalar(1e-3);
+      const bool column_gap = std::abs(found[k].background_x - found[k].pixel.x()) > adjacent;
+      const bool row_gap = std::abs(found[k].background_y - found[k].pixel.y()) > adjacent;
       if (!column_gap && !row_gap) continue;
       const Vec3 pv = T_view_lidar * points[k];
       Vec2 q;
@@ -225,7 +246,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   }
 
   // Neighbours through a grid of radius-sized cells over the view.
-  const double radius = options.direction_radius_px, r2 = radius * radius;
+  const double radius = options.direction_radius_px / options.detection_scale, r2 = radius * radius;
   const int gw = std::max(1, static_cast<int>(std::ceil(view_camera.width() / radius)));
   const int gh = std::max(1, static_cast<int>(std::ceil(view_camera.height() / radius)));
   const auto cell_of = [&](double v, int cells) {

@@ -105,6 +105,18 @@ struct CalibrationOptions {
   }
 };
 
+/// `options` adapted to a LiDAR whose scan has no ring structure (a Livox-style rosette):
+/// its points lie several pixels apart in every direction of the edge view, so the LiDAR
+/// edges are found at half the view's resolution, and the dense edge term joins the joint
+/// refinement at weight 3, because the DPCM correspondences of such sparse views pull the
+/// camera centre along the optical axis. Chosen on simulated rosette streets (seeds 1-2: at full
+/// resolution and weight 0, 0.19-0.33 deg / 0.15-0.39 m; with these, 0.18-0.21 deg / 0.024-0.038 m).
+inline CalibrationOptions non_repetitive_scan_options(CalibrationOptions options = {}) {
+  options.edges.lidar.detection_scale = 0.5;
+  options.edge_term_weight = 3.0;
+  return options;
+}
+
 /// The working resolution of a width x height camera under `options`' limits: the largest
 /// size of the same aspect ratio (each side rounded) with the longest side at most
 /// working_max_side and the area at most working_max_pixels; the camera's own size when it

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Procedural street scenes, ray-cast into a spinning LiDAR and a pinhole camera: the
+/// Procedural street scenes, ray-cast into a spinning or rosette LiDAR and a camera: the
 /// synthetic sequences of the calibrator's tests and of `lcec-calibrate` without arguments.
 ///
 /// The world (metres; x along the street, y left, z up, ground z = 0) is made of
@@ -36,10 +36,26 @@
 
 namespace lcec::sim {
 
-/// A spinning multi-beam LiDAR: one ray per beam elevation and azimuth step over a full turn.
+/// A non-repetitive Risley-prism scan (Livox-like): two prisms turning in opposite senses at
+/// f1 and f2 deflect each laser by half_angle * (e^{i 2 pi f1 t} + e^{-i 2 pi f2 t}) / 2 from the
+/// sensor's x axis, a rosette whose petals turn at (f1 - f2) / 2, so the pattern never repeats
+/// and coverage grows with integration time. Laser j runs the same rosette with the first
+/// prism's phase advanced by 2 pi j / lasers. Points are sampled evenly in time.
+struct RosettePattern {
+  double fov_deg = 70.4;              ///< full cone angle of the field of view, in (0, 180)
+  int lasers = 6;                     ///< >= 1
+  double points_per_second = 240000;  ///< all lasers together, > 0
+  double integration_s = 0.1;         ///< one sweep's duration, > 0
+  double prism1_hz = 125.3;
+  double prism2_hz = 78.9;  ///< both > 0, f1 != f2
+};
+
+/// A LiDAR: a spinning multi-beam one (one ray per beam elevation and azimuth step over a full
+/// turn), or, when `rosette` is set, a non-repetitive one (elevations and azimuth steps unused).
 struct LidarModel {
   std::vector<double> elevations_deg;
   int azimuth_steps = 0;
+  std::optional<RosettePattern> rosette;
   double min_range_m = 0.0;
   double max_range_m = 0.0;
   double range_noise_m = 0.0;    // standard deviation of the range noise
@@ -96,6 +112,52 @@ struct LidarModel {
     return model;
   }
 
+  /// Livox-Avia-like: six lasers on a rosette over a 70.4 deg cone, 240k points/s, 0.1 s a
+  /// sweep (24k points), 1-190 m.
+  static LidarModel livox_rosette() {
+    LidarModel model;
+    model.rosette = RosettePattern{};
+    model.min_range_m = 1.0;
+    model.max_range_m = 190.0;
+    model.range_noise_m = 0.02;
+    model.intensity_noise = 0.02;
+    return model;
+  }
+
+  /// Rays of one sweep in the LiDAR frame, in firing order: a spinning model's beam by beam
+  /// (azimuth k * 360 / steps deg), a rosette's laser by laser from time start_s on. ring[k] is
+  /// the beam or laser of ray k.
+  void rays(double start_s, std::vector<Eigen::Vector3d>& directions, std::vector<std::uint16_t>& ring) const {
+    directions.clear();
+    ring.clear();
+    const double pi = double(EIGEN_PI), deg = pi / 180.0;
+    if (rosette) {
+      const RosettePattern& r = *rosette;
+      const long per_laser = std::lround(r.points_per_second * r.integration_s / r.lasers);
+      const double dt = r.integration_s / static_cast<double>(per_laser), half = 0.5 * r.fov_deg * deg;
+      for (int laser = 0; laser < r.lasers; ++laser) {
+        const double phase = 2.0 * pi * laser / r.lasers;
+        for (long k = 0; k < per_laser; ++k) {
+          const double t = start_s + static_cast<double>(k) * dt;
+          const double a1 = 2.0 * pi * r.prism1_hz * t + phase, a2 = -2.0 * pi * r.prism2_hz * t;
+          const double u = 0.5 * half * (std::cos(a1) + std::cos(a2)), v = 0.5 * half * (std::sin(a1) + std::sin(a2));
+          const double angle = std::hypot(u, v), azimuth = std::atan2(v, u);
+          directions.emplace_back(std::cos(angle), std::sin(angle) * std::cos(azimuth), std::sin(angle) * std::sin(azimuth));
+          ring.push_back(static_cast<std::uint16_t>(laser));
+        }
+      }
+      return;
+    }
+    for (std::size_t beam = 0; beam < elevations_deg.size(); ++beam) {
+      const double el = elevations_deg[beam] * deg, ce = std::cos(el), se = std::sin(el);
+      for (int k = 0; k < azimuth_steps; ++k) {
+        const double az = 2.0 * pi * k / azimuth_steps;
+        directions.emplace_back(ce * std::cos(az), ce * std::sin(az), se);
+        ring.push_back(static_cast<std::uint16_t>(beam));
+      }
+    }
+  }
+
   /// os128(), hdl64(), hdl32() or vlp16() for 128, 64, 32 or 16 beams.
   static LidarModel with_beams(int beams) {
     if (beams == 128) return os128();
@@ -107,13 +169,26 @@ struct LidarModel {
 
   /// Throws InvalidArgument naming the bad field.
   void validate() const {
-    if (elevations_deg.empty()) throw InvalidArgument("LidarModel::elevations_deg must not be empty");
-    for (const double e : elevations_deg) {
-      if (!std::isfinite(e) || !(e > -90.0 && e < 90.0)) {
-        throw InvalidArgument("LidarModel::elevations_deg: every angle must be finite and in (-90, 90), got " + std::to_string(e));
+    if (rosette) {
+      const RosettePattern& r = *rosette;
+      if (!std::isfinite(r.fov_deg) || !(r.fov_deg > 0 && r.fov_deg < 180)) throw InvalidArgument("LidarModel::rosette.fov_deg must be in (0, 180)");
+      if (r.lasers < 1 || r.lasers > 64) throw InvalidArgument("LidarModel::rosette.lasers must be in [1, 64], got " + std::to_string(r.lasers));
+      if (!std::isfinite(r.points_per_second) || !std::isfinite(r.integration_s) || !(r.integration_s > 0) ||
+          !(r.points_per_second * r.integration_s >= r.lasers && r.points_per_second * r.integration_s <= 1e7)) {
+        throw InvalidArgument("LidarModel::rosette: points_per_second * integration_s must give 1..1e7 points a sweep and at least one a laser");
       }
+      if (!std::isfinite(r.prism1_hz) || !std::isfinite(r.prism2_hz) || !(r.prism1_hz > 0) || !(r.prism2_hz > 0) || r.prism1_hz == r.prism2_hz) {
+        throw InvalidArgument("LidarModel::rosette: prism1_hz and prism2_hz must be finite, > 0 and different");
+      }
+    } else {
+      if (elevations_deg.empty()) throw InvalidArgument("LidarModel::elevations_deg must not be empty");
+      for (const double e : elevations_deg) {
+        if (!std::isfinite(e) || !(e > -90.0 && e < 90.0)) {
+          throw InvalidArgument("LidarModel::elevations_deg: every angle must be finite and in (-90, 90), got " + std::to_string(e));
+        }
+      }
+      if (azimuth_steps < 1) throw InvalidArgument("LidarModel::azimuth_steps must be >= 1, got " + std::to_string(azimuth_steps));
     }
-    if (azimuth_steps < 1) throw InvalidArgument("LidarModel::azimuth_steps must be >= 1, got " + std::to_string(azimuth_steps));
     if (!std::isfinite(min_range_m) || !(min_range_m >= 0)) throw InvalidArgument("LidarModel::min_range_m must be finite and >= 0");
     if (!std::isfinite(max_range_m) || !(max_range_m > min_range_m)) {
       throw InvalidArgument("LidarModel::max_range_m must be finite and > min_range_m");
@@ -630,7 +705,8 @@ struct StreetOptions {
   double scene_spacing_m = 7.0;
   /// LiDAR sweeps per scene (sweep accumulation): sweep k > 0 is taken k * sweep_spacing_m
   /// behind the scene's pose along its heading (earlier on the drive: 1 m is 10 Hz at
-  /// 36 km/h); SimScene::extra_sweeps holds them with their poses.
+  /// 36 km/h; 0 m: a static rig) and, for a rosette, k sweep durations earlier, so its
+  /// pattern goes on; SimScene::extra_sweeps holds them with their poses.
   int sweeps = 1;
   double sweep_spacing_m = 1.0;
   /// Odometry noise on the sweeps' poses: a rotation of this many degrees about a random axis
@@ -678,7 +754,7 @@ struct StreetOptions {
 
 /// One scene: the LiDAR scan (LiDAR frame), the camera image and its camera-frame depth z
 /// (0 where the sky is seen, and for a fisheye's rays at or beyond 90 degrees), the pose. labels[k] and rings[k] are the surface and the beam
-/// index of cloud[k].
+/// (a rosette's laser) of cloud[k].
 struct SimScene {
   std::vector<PointXYZI> cloud;
   std::vector<SurfaceKind> labels;
@@ -705,42 +781,37 @@ struct StreetSequence {
 /// Fixed sun direction (towards the sun, world frame) for the Lambertian shading.
 inline Eigen::Vector3d sun_direction() { return Eigen::Vector3d(-0.35, 0.5, 0.8).normalized(); }
 
-/// The LiDAR scan at T_world_lidar: rays in beam-major order, azimuth k * 360 / steps deg.
-/// Intensity = albedo * (0.7 + 0.3 |cos incidence|) + noise, clamped to [0, 1].
+/// The LiDAR sweep at T_world_lidar starting at time start_s (a rosette's pattern depends on
+/// it; a spinning LiDAR's does not): LidarModel::rays in their order, misses and returns
+/// closer than min_range_m dropped. Intensity = albedo * (0.7 + 0.3 |cos incidence|) + noise,
+/// clamped to [0, 1].
 inline void scan_lidar(const StreetWorld& world, const Isometry3d& T_world_lidar, const LidarModel& lidar, std::uint64_t noise_seed,
-                       SimScene& scene) {
+                       SimScene& scene, double start_s = 0.0) {
   Random rng(detail::mix_seed(noise_seed, 11));
   const Eigen::Matrix3d R = T_world_lidar.linear();
   const Eigen::Vector3d o = T_world_lidar.translation();
-  const double deg = double(EIGEN_PI) / 180.0;
-  std::vector<double> cos_az(static_cast<std::size_t>(lidar.azimuth_steps)), sin_az(cos_az.size());
-  for (int k = 0; k < lidar.azimuth_steps; ++k) {
-    const double az = 2.0 * double(EIGEN_PI) * k / lidar.azimuth_steps;
-    cos_az[static_cast<std::size_t>(k)] = std::cos(az);
-    sin_az[static_cast<std::size_t>(k)] = std::sin(az);
-  }
+  std::vector<Eigen::Vector3d> directions;
+  std::vector<std::uint16_t> ring;
+  lidar.rays(start_s, directions, ring);
   scene.cloud.clear();
   scene.labels.clear();
   scene.rings.clear();
-  for (std::size_t beam = 0; beam < lidar.elevations_deg.size(); ++beam) {
-    const double el = lidar.elevations_deg[beam] * deg, ce = std::cos(el), se = std::sin(el);
-    for (std::size_t k = 0; k < cos_az.size(); ++k) {
-      const Eigen::Vector3d dir_lidar(ce * cos_az[k], ce * sin_az[k], se);
-      const Eigen::Vector3d d = R * dir_lidar;
-      const Hit hit = cast_ray(world, o, d, lidar.max_range_m);
-      if (!hit.found() || hit.t < lidar.min_range_m) continue;
-      const Eigen::Vector3d p_world = o + hit.t * d;
-      const double cos_incidence = std::abs(hit_normal(world, hit, p_world).dot(d));
-      double intensity = surface_albedo(world, hit, p_world) * (0.7 + 0.3 * cos_incidence);
-      double range = hit.t;
-      if (lidar.range_noise_m > 0) range += lidar.range_noise_m * rng.normal();
-      if (lidar.intensity_noise > 0) intensity += lidar.intensity_noise * rng.normal();
-      const Eigen::Vector3d p = range * dir_lidar;
-      scene.cloud.push_back(
-          {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), static_cast<float>(std::clamp(intensity, 0.0, 1.0))});
-      scene.labels.push_back(surface_kind(world, hit));
-      scene.rings.push_back(static_cast<std::uint16_t>(beam));
-    }
+  for (std::size_t k = 0; k < directions.size(); ++k) {
+    const Eigen::Vector3d& dir_lidar = directions[k];
+    const Eigen::Vector3d d = R * dir_lidar;
+    const Hit hit = cast_ray(world, o, d, lidar.max_range_m);
+    if (!hit.found() || hit.t < lidar.min_range_m) continue;
+    const Eigen::Vector3d p_world = o + hit.t * d;
+    const double cos_incidence = std::abs(hit_normal(world, hit, p_world).dot(d));
+    double intensity = surface_albedo(world, hit, p_world) * (0.7 + 0.3 * cos_incidence);
+    double range = hit.t;
+    if (lidar.range_noise_m > 0) range += lidar.range_noise_m * rng.normal();
+    if (lidar.intensity_noise > 0) intensity += lidar.intensity_noise * rng.normal();
+    const Eigen::Vector3d p = range * dir_lidar;
+    scene.cloud.push_back(
+        {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), static_cast<float>(std::clamp(intensity, 0.0, 1.0))});
+    scene.labels.push_back(surface_kind(world, hit));
+    scene.rings.push_back(ring[k]);
   }
 }
 
@@ -873,7 +944,9 @@ inline StreetSequence make_street_sequence(const StreetOptions& options = {}) {
       Isometry3d T_lidar_sweep = Isometry3d::Identity();  // the sweep's LiDAR pose in the scene's LiDAR frame
       T_lidar_sweep.translation() = Eigen::Vector3d(-k * options.sweep_spacing_m, 0, 0);
       SimScene sweep;
-      scan_lidar(world, poses[i] * T_lidar_sweep, options.lidar, detail::mix_seed(options.seed, 1000 * (i + 1) + static_cast<std::size_t>(k)), sweep);
+      const double start_s = options.lidar.rosette ? -k * options.lidar.rosette->integration_s : 0.0;
+      scan_lidar(world, poses[i] * T_lidar_sweep, options.lidar, detail::mix_seed(options.seed, 1000 * (i + 1) + static_cast<std::size_t>(k)), sweep,
+                 start_s);
       to_cloud_frame(sweep.cloud);
       Isometry3d T_scene_sweep = options.T_cloud_lidar * T_lidar_sweep * options.T_cloud_lidar.inverse();
       if (options.sweep_pose_noise_deg > 0 || options.sweep_pose_noise_m > 0) {
