@@ -109,10 +109,12 @@ Stages:
                               (default), refinement only, or off
   --rounds N                  DPCM + multi-scene PnP rounds (default 2)
   --edge-weight W             weight of the dense edge term in the joint refinement (default 0)
-  --scan spinning|non-repetitive
-                              the LiDAR's scan: non-repetitive (a Livox-style rosette, no
-                              rings) finds the LiDAR edges at half resolution and sets the
-                              edge weight to 3 (default spinning; --lidar livox implies it)
+  --scan spinning|sparse|non-repetitive
+                              the LiDAR's scan: sparse (32 beams) finds no column jumps and
+                              takes edge directions across scan lines (not for 16 beams: see
+                              the README); non-repetitive (a Livox-style rosette, no rings)
+                              finds the LiDAR edges at half resolution and sets the edge
+                              weight to 3 (default spinning; --lidar livox implies it)
   --views auto|N              virtual views per pathway: auto = Eq. (4), N = a fixed count
   --segmenter graph           the segmenter (graph: Felzenszwalb-Huttenlocher, the only one)
   --working-size N            longest image side of the image-side stages (default 1280;
@@ -393,11 +395,12 @@ Args parse_args(int argc, char** argv) {
   }
 
   lcec::CalibrationOptions& options = args.options;
-  if (has("--scan") && !is_one_of(given["--scan"], {"spinning", "non-repetitive"})) {
-    throw UsageError("--scan: must be spinning or non-repetitive, got '" + given["--scan"] + "'");
+  if (has("--scan") && !is_one_of(given["--scan"], {"spinning", "sparse", "non-repetitive"})) {
+    throw UsageError("--scan: must be spinning, sparse or non-repetitive, got '" + given["--scan"] + "'");
   }
   // The preset first: the explicit flags below override it.
   if (has("--scan") ? given["--scan"] == "non-repetitive" : args.livox) options = lcec::non_repetitive_scan_options(options);
+  if (has("--scan") && given["--scan"] == "sparse") options = lcec::sparse_scan_options(options);
   if (has("--pair-shift")) args.pair_shift = static_cast<int>(parse_integer("--pair-shift", given["--pair-shift"], 0, 100000));
   if (has("--focal-scale")) {
     args.focal_scale = parse_double("--focal-scale", given["--focal-scale"]);

@@ -401,6 +401,46 @@ TEST_CASE("lidar_edges: on a scan without rows, detection at half resolution kee
   CHECK(half_fraction > full_fraction + 0.05);
 }
 
+TEST_CASE("lidar_edges: direction_across_scan_lines keeps the two sides of a thin pole apart on a sparse scan") {
+  // A pole before the wall, seen by every 9th row: each row's left and right side points
+  // (columns 95 and 104) are 9 px apart, within the 12 px PCA radius; the other side in the
+  // next row is 12.7 px away, the same side 9 px.
+  const Rect pole{-0.23, 0.27, -2.0, 2.0, 5.0};
+  const Cloud<double> cloud = scene<double>(pole, 9);
+  const auto camera = real_camera<double>();
+  const lcec::Isometry3d T = lcec::front_facing_rotation<double>();
+  lcec::LidarEdgeOptions o = options_with_margin<double>(kMargin);
+  const lcec::LidarEdges<double> along = lcec::lidar_edges(cloud, camera, T, o);
+  o.direction_across_scan_lines = true;
+  const lcec::LidarEdges<double> across = lcec::lidar_edges(cloud, camera, T, o);
+  REQUIRE(across.size() == along.size());
+  REQUIRE(across.size() >= 10u);
+  std::size_t bent_along = 0;
+  for (std::size_t k = 0; k < across.size(); ++k) {
+    CAPTURE(k);
+    bent_along += along.linearity[k] < 0.95;
+    // Across the rows: the side's own direction, vertical, on a straight run (the ends of
+    // the pole have one neighbour: linearity 0 by definition).
+    CHECK(std::abs(across.directions[k].x()) < 1e-6);
+    if (across.linearity[k] > 0) CHECK(across.linearity[k] > 0.999);
+  }
+  // Along the rows the PCA mixes in the other side: most points fall below the alignment's
+  // linearity filter (0.95).
+  CHECK(bent_along >= across.size() / 2);
+}
+
+TEST_CASE("sparse_scan_options: no column jumps, directions across scan lines, the rest as given") {
+  lcec::CalibrationOptions given;
+  given.matching_rounds = 3;
+  const lcec::CalibrationOptions o = lcec::sparse_scan_options(given);
+  CHECK(!o.edges.lidar.jumps.vertical_jumps);
+  CHECK(o.edges.lidar.direction_across_scan_lines);
+  CHECK(o.matching_rounds == 3);
+  CHECK_NOTHROW(o.validate());
+  CHECK(lcec::CalibrationOptions{}.edges.lidar.jumps.vertical_jumps);
+  CHECK(!lcec::CalibrationOptions{}.edges.lidar.direction_across_scan_lines);
+}
+
 TEST_CASE("non_repetitive_scan_options: half-resolution LiDAR edges and the edge term, the rest as given") {
   lcec::CalibrationOptions given;
   given.matching_rounds = 3;

@@ -81,6 +81,14 @@ struct LidarEdgeOptions {
   /// several pixels apart in both directions: neither the row comparison nor the column
   /// densification then finds neighbours, and a coarser grid makes them adjacent.
   double detection_scale = 1.0;
+  /// A point found by a row jump takes its PCA neighbours among the row-jump points of other
+  /// rows only, one found by a column jump among the column-jump points of other columns:
+  /// the other edge points of its own scan line are other crossings of that line (the far
+  /// side of a pole, the next car), and a sparse scan, whose beams lie farther apart than
+  /// direction_radius_px, otherwise gets collinear runs of them along each ring ("horizontal
+  /// edges" with linearity 1 that the image does not have), or a car's side takes the
+  /// direction of its roof.
+  bool direction_across_scan_lines = false;
 
   void validate() const {
     if (margin_px < 0 || margin_px > 10000) {
@@ -257,6 +265,15 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     grid[static_cast<std::size_t>(cell_of(uv[k].y(), gh) * gw + cell_of(uv[k].x(), gw))].push_back(k);
   }
 
+  // Detection pixels are 1 / detection_scale view pixels apart: half of that separates lines.
+  const Scalar half_line = Scalar(0.5) / static_cast<Scalar>(options.detection_scale);
+  const auto is_row_jump = [&](std::size_t k) { return found[k].background_y == found[k].pixel.y() && found[k].background_x != found[k].pixel.x(); };
+  // Another kind of jump, or the same scan line: not a neighbour along this point's edge.
+  const auto on_same_scan_line = [&](std::size_t k, std::size_t j) {
+    const bool row_jump = is_row_jump(k);
+    if (row_jump != is_row_jump(j)) return true;
+    return row_jump ? std::abs(found[j].pixel.y() - found[k].pixel.y()) < half_line : std::abs(found[j].pixel.x() - found[k].pixel.x()) < half_line;
+  };
   std::vector<Eigen::Vector2d> direction(n);
   std::vector<double> linearity(n);
   std::vector<std::pair<double, std::size_t>> candidates;
@@ -268,7 +285,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, gh - 1); ++y) {
       for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, gw - 1); ++x) {
         for (const std::size_t j : grid[static_cast<std::size_t>(y * gw + x)]) {
-          if (j == k) continue;
+          if (j == k || (options.direction_across_scan_lines && on_same_scan_line(k, j))) continue;
           const double d2 = (uv[j] - uv[k]).squaredNorm();
           if (d2 <= r2) candidates.emplace_back(d2, j);
         }

@@ -117,6 +117,21 @@ inline CalibrationOptions non_repetitive_scan_options(CalibrationOptions options
   return options;
 }
 
+/// `options` adapted to a sparse spinning LiDAR (32 or 16 beams, 1.3-2 deg apart): no column
+/// jumps, and PCA directions from other scan lines only (LidarEdgeOptions). At that beam gap
+/// the column jumps (car roofs against the buildings behind) are known only to half the gap
+/// and made 98 % of a synthetic street's edge points; from the truth the edge objective then
+/// ended 1.38 deg / 0.41 m off (32 beams, street 1), 0.33 deg / 0.09 m without them. Chosen
+/// on streets 1-2; on streets 3-6 (README): 32 beams 3 of 4 within 0.5 deg / 0.1 m (defaults:
+/// 0 of 4), 16 beams 3 of 4. Without horizontal edges the rotation about the camera's x axis
+/// rests on the DPCM correspondences: at 16 beams on streets 1-2 it ended 1.5 and 1.2 deg off,
+/// the second with the verdict `success`.
+inline CalibrationOptions sparse_scan_options(CalibrationOptions options = {}) {
+  options.edges.lidar.jumps.vertical_jumps = false;
+  options.edges.lidar.direction_across_scan_lines = true;
+  return options;
+}
+
 /// The working resolution of a width x height camera under `options`' limits: the largest
 /// size of the same aspect ratio (each side rounded) with the longest side at most
 /// working_max_side and the area at most working_max_pixels; the camera's own size when it
