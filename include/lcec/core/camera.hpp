@@ -126,6 +126,21 @@ Scalar resampled_coordinate(Scalar c, Scalar scale) noexcept {
   return (c + Scalar(0.5)) * scale - Scalar(0.5);
 }
 
+/// Throws InvalidArgument, prefixed by `model`, naming the first bad one of the intrinsics
+/// every model shares: focal lengths finite and > 0, principal point finite, size positive.
+template <class Scalar>
+void validate_intrinsics(const char* model, Scalar fx, Scalar fy, Scalar cx, Scalar cy, int width, int height) {
+  const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
+  const std::string prefix = std::string(model) + ": ";
+  if (!finite(fx) || !(fx > 0)) throw InvalidArgument(prefix + "fx must be finite and > 0, got " + std::to_string(fx));
+  if (!finite(fy) || !(fy > 0)) throw InvalidArgument(prefix + "fy must be finite and > 0, got " + std::to_string(fy));
+  if (!finite(cx)) throw InvalidArgument(prefix + "cx must be finite");
+  if (!finite(cy)) throw InvalidArgument(prefix + "cy must be finite");
+  if (width <= 0 || height <= 0) {
+    throw InvalidArgument(prefix + "image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
+  }
+}
+
 }  // namespace detail
 
 /// Pinhole camera with optional radial-tangential distortion (all zero: none).
@@ -256,17 +271,10 @@ class PinholeCamera {
 
   /// Throws InvalidArgument naming the first bad parameter.
   void validate() const {
-    const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
-    if (!finite(fx_) || !(fx_ > 0)) throw InvalidArgument("PinholeCamera: fx must be finite and > 0, got " + std::to_string(fx_));
-    if (!finite(fy_) || !(fy_ > 0)) throw InvalidArgument("PinholeCamera: fy must be finite and > 0, got " + std::to_string(fy_));
-    if (!finite(cx_)) throw InvalidArgument("PinholeCamera: cx must be finite");
-    if (!finite(cy_)) throw InvalidArgument("PinholeCamera: cy must be finite");
-    if (width_ <= 0 || height_ <= 0) {
-      throw InvalidArgument("PinholeCamera: image size must be positive, got " + std::to_string(width_) + "x" + std::to_string(height_));
-    }
+    detail::validate_intrinsics("PinholeCamera", fx_, fy_, cx_, cy_, width_, height_);
     const Scalar coefficients[] = {distortion_.k1, distortion_.k2, distortion_.p1, distortion_.p2, distortion_.k3};
     for (Scalar c : coefficients) {
-      if (!finite(c)) throw InvalidArgument("PinholeCamera: distortion coefficients must be finite");
+      if (!std::isfinite(static_cast<double>(c))) throw InvalidArgument("PinholeCamera: distortion coefficients must be finite");
     }
   }
 

@@ -197,14 +197,8 @@ class KannalaBrandtCamera {
   }
 
   void validate_parameters() const {
+    detail::validate_intrinsics("KannalaBrandtCamera", fx_, fy_, cx_, cy_, width_, height_);
     const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
-    if (!finite(fx_) || !(fx_ > 0)) throw InvalidArgument("KannalaBrandtCamera: fx must be finite and > 0, got " + std::to_string(fx_));
-    if (!finite(fy_) || !(fy_ > 0)) throw InvalidArgument("KannalaBrandtCamera: fy must be finite and > 0, got " + std::to_string(fy_));
-    if (!finite(cx_)) throw InvalidArgument("KannalaBrandtCamera: cx must be finite");
-    if (!finite(cy_)) throw InvalidArgument("KannalaBrandtCamera: cy must be finite");
-    if (width_ <= 0 || height_ <= 0) {
-      throw InvalidArgument("KannalaBrandtCamera: image size must be positive, got " + std::to_string(width_) + "x" + std::to_string(height_));
-    }
     const Scalar k[] = {coefficients_.k1, coefficients_.k2, coefficients_.k3, coefficients_.k4};
     for (int i = 0; i < 4; ++i) {
       if (!finite(k[i])) throw InvalidArgument("KannalaBrandtCamera: k" + std::to_string(i + 1) + " must be finite");
