@@ -329,9 +329,16 @@ class Calibrator {
     if (scene.cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
     detail::check_image_size(image, camera_, name.c_str());
     if (guess && !all_finite(guess->matrix())) throw InvalidArgument(name + ": the initial guess has a non-finite entry");
-    scene.image = view_ ? resample(image, *view_) : image;
-    if (scene.image.width() != working_camera_.width() || scene.image.height() != working_camera_.height()) {
-      scene.image = resize_area(scene.image, working_camera_.width(), working_camera_.height());
+    // One copy at most: a larger pinhole image is resized from the caller's directly.
+    const Image<Rgb8>* source = &image;
+    if (view_) {
+      scene.image = resample(image, *view_);
+      source = &scene.image;
+    }
+    if (source->width() != working_camera_.width() || source->height() != working_camera_.height()) {
+      scene.image = resize_area(*source, working_camera_.width(), working_camera_.height());
+    } else if (!view_) {
+      scene.image = image;
     }
     scene.initial_guess = guess;
     scenes_.push_back(std::move(scene));
