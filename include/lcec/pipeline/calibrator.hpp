@@ -143,7 +143,9 @@ struct CalibrationResult {
 /// One LiDAR sweep of a scene, for add_scene's sweep accumulation: its points and the pose
 /// that maps them into the scene's frame, p_scene = T_scene_sweep * p_sweep (from the host's
 /// odometry or SLAM; identity for the sweep taken with the image, and for every sweep of a
-/// static rig). The scene's frame is the one the extrinsic is calibrated from.
+/// static rig). The scene's frame is the one the extrinsic is calibrated from. `cloud` is a
+/// reference, so that a host's buffers are not copied twice: the cloud must outlive the
+/// add_scene call (which copies the points it keeps), not the Sweep's use after it.
 template <class Cloud>
 struct Sweep {
   const Cloud& cloud;
