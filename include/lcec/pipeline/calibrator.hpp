@@ -144,8 +144,8 @@ struct CalibrationResult {
 /// that maps them into the scene's frame, p_scene = T_scene_sweep * p_sweep (from the host's
 /// odometry or SLAM; identity for the sweep taken with the image, and for every sweep of a
 /// static rig). The scene's frame is the one the extrinsic is calibrated from. `cloud` is a
-/// reference, so that a host's buffers are not copied twice: the cloud must outlive the
-/// add_scene call (which copies the points it keeps), not the Sweep's use after it.
+/// reference, so that a host's buffers are not copied twice: it must stay alive while
+/// add_scene runs, which copies the points it keeps; nothing refers to it afterwards.
 template <class Cloud>
 struct Sweep {
   const Cloud& cloud;
