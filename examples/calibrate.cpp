@@ -132,7 +132,8 @@ Checking an extrinsic instead of calibrating:
                               extrinsic of --initial (or the truth moved by --initial-error,
                               or the source's ground truth / --extrinsics): per frame its
                               offset and the decision (calibrated / drifted /
-                              not_enough_evidence); exit code 0 calibrated, 3 otherwise
+                              not_enough_evidence); exit code 0 calibrated, 3 otherwise.
+                              A fisheye is watched through its pinhole view (--view-fov)
 
 Deliberately broken input (to test the quality verdict, which should not say success):
   --pair-shift K              scan k is paired with image k + K (mod the frame count)
@@ -861,12 +862,15 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
   }
 }
 
-/// --check: the miscalibration monitor over the source's frames against `T`.
-int check(const Source& source, const lcec::Isometry3d& T, const Args& args) {
+/// --check: the miscalibration monitor over the source's frames against `T`, seen through
+/// `camera` (its pinhole or its fisheye model).
+template <class Camera>
+int check(const Source& source, const Camera& camera, const lcec::Isometry3d& T, const Args& args) {
   lcec::MonitorOptions options;
   options.lidar_origin = source.lidar_origin;
   options.edges.num_threads = args.options.num_threads;
-  lcec::MiscalibrationMonitor<double> monitor(source.camera, T, options);
+  options.pinhole_view = args.options.pinhole_view;
+  lcec::MiscalibrationMonitor<double, Camera> monitor(camera, T, options);
   if (source.truth) {
     const lcec::CalibrationError<double> e = lcec::calibration_error(T, *source.truth);
     std::cout << "checking an extrinsic " << e.rotation_deg << " deg / " << e.translation_m << " m from the ground truth\n";
@@ -966,8 +970,8 @@ int run(Args& args) {
   }
   if (args.check) {
     if (!guess && !source.truth) throw UsageError("--check needs an extrinsic: --initial, or a source with ground truth (--extrinsics)");
-    if (source.fisheye) throw UsageError("--check takes pinhole cameras only; " + source.description + " has a fisheye");
-    return check(source, guess ? *guess : *source.truth, args);
+    const lcec::Isometry3d& T = guess ? *guess : *source.truth;
+    return source.fisheye ? check(source, *source.fisheye, T, args) : check(source, source.camera, T, args);
   }
   // args.options is filled in place: a copy of the disengaged optional prior trips GCC 12's
   // -Wmaybe-uninitialized.

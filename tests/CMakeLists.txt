@@ -146,7 +146,11 @@ if(LCEC_WITH_IO AND LCEC_BUILD_EXAMPLES)
   lcec_add_cli_test(cli_livox_with_beams 2 "--beams applies only to --lidar spinning" --lidar livox --beams 32)
   lcec_add_cli_test(cli_bad_scan 2 "--scan: must be spinning, sparse or non-repetitive" --scan rosette)
   lcec_add_cli_test(cli_bad_sweep_spacing 2 "--sweep-spacing: expected one number" --sweeps 2 --sweep-spacing -1)
-  lcec_add_cli_test(cli_fisheye_check 2 "--check takes pinhole cameras only" --rig fisheye --scenes 1 --check)
+  # The monitor through the fisheye's pinhole view (6 scenes: at 4 its window is still wide).
+  lcec_add_cli_test(cli_fisheye_check_calibrated 0 "check: calibrated after 6 frames" --rig fisheye --scenes 6 --check --quiet
+                    --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/fisheye_check)
+  lcec_add_cli_test(cli_fisheye_check_drifted 3 "check: drifted after 6 frames" --rig fisheye --scenes 6 --check --initial-error "1 0.1" --seed 3
+                    --quiet --output ${CMAKE_CURRENT_BINARY_DIR}/tmp/fisheye_check_drifted)
   lcec_add_cli_test(cli_lens_fov_without_sequence 2 "--lens-fov applies only to --sequence" --lens-fov 190)
   lcec_add_cli_test(cli_bad_view_fov 1 "PinholeViewOptions::max_fov_deg must be in" --rig fisheye --scenes 1 --view-fov 175)
   lcec_add_cli_test(cli_camera_without_nuscenes 2 "--camera applies only to --nuscenes" --camera CAM_FRONT)

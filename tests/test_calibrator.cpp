@@ -52,18 +52,6 @@ lcec::CalibrationResult<double> calibrate(const lcec::sim::StreetSequence& seque
   return calibrator.solve();
 }
 
-/// A camera type of the test's own: the concept's members only, forwarding to a pinhole.
-struct OwnCamera {
-  using scalar = double;
-  lcec::PinholeCamerad inner;
-  int width() const { return inner.width(); }
-  int height() const { return inner.height(); }
-  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv) const { return inner.project(p, uv); }
-  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv, Eigen::Matrix<double, 2, 3>& J) const { return inner.project(p, uv, J); }
-  Eigen::Vector3d unproject(const Eigen::Vector2d& uv) const { return inner.unproject(uv); }
-  bool in_image(const Eigen::Vector2d& uv) const { return inner.in_image(uv); }
-};
-
 bool same_bits(const lcec::Isometry3d& a, const lcec::Isometry3d& b) {
   for (int i = 0; i < 16; ++i) {
     if (std::memcmp(&a.matrix().data()[i], &b.matrix().data()[i], sizeof(double)) != 0) return false;
@@ -151,7 +139,7 @@ TEST_CASE("Calibrator: a camera type of its own is calibrated through its pinhol
   lcec::CalibrationOptions options;
   options.prior = lcec::MountingPrior{lcec::perturbed_pose(sequence.T_camera_lidar, 1.0, 0.1, random), 3.0, 0.3};
   lcec::Calibrator<double> pinhole(sequence.camera, options);
-  lcec::Calibrator<double, lcec::GraphSegmenter, lcec::NoDepthEstimator, OwnCamera> own(OwnCamera{sequence.camera}, options);
+  lcec::Calibrator<double, lcec::GraphSegmenter, lcec::NoDepthEstimator, lcec::test::OwnCamera> own(lcec::test::OwnCamera{sequence.camera}, options);
   // The view of an undistorted pinhole is the pinhole (to rounding).
   const lcec::PinholeCamerad& view = own.working_camera();
   REQUIRE(view.width() == sequence.camera.width());

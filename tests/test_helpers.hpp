@@ -12,9 +12,23 @@
 #include <string>
 #include <type_traits>
 
+#include "lcec/core/camera.hpp"
 #include "lcec/core/random.hpp"
 
 namespace lcec::test {
+
+/// A camera type of the tests' own: the concept's members only, forwarding to a pinhole, so
+/// that the library takes it as "another model" (through its pinhole view).
+struct OwnCamera {
+  using scalar = double;
+  lcec::PinholeCamerad inner;
+  int width() const { return inner.width(); }
+  int height() const { return inner.height(); }
+  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv) const { return inner.project(p, uv); }
+  bool project(const Eigen::Vector3d& p, Eigen::Vector2d& uv, Eigen::Matrix<double, 2, 3>& J) const { return inner.project(p, uv, J); }
+  Eigen::Vector3d unproject(const Eigen::Vector2d& uv) const { return inner.unproject(uv); }
+  bool in_image(const Eigen::Vector2d& uv) const { return inner.in_image(uv); }
+};
 
 /// A rotation uniform on SO(3): a normalised Gaussian quaternion.
 inline Eigen::Matrix3d random_rotation(lcec::Random& rng) {

@@ -410,6 +410,32 @@ TEST_CASE("MiscalibrationMonitor: calibrated at the truth, drifted 1 deg / 10 cm
   CHECK(last.window_mean.rotation_deg.dot(back.rotation_deg) > 0.25 * back.rotation_deg.squaredNorm());
 }
 
+TEST_CASE("MiscalibrationMonitor: a camera model of another type is watched through its pinhole view, here the camera itself") {
+  // The forwarding model's view is the undistorted KITTI-like camera itself (81 deg wide, under
+  // the view's 100 deg cap): the monitor must see the frames as the pinhole monitor does.
+  const lcec::sim::StreetSequence& sequence = longer_street();
+  lcec::Random random(11);
+  const lcec::Isometry3d wrong = lcec::perturbed_pose(sequence.T_camera_lidar, 1.0, 0.1, random);
+  lcec::MiscalibrationMonitor<double> pinhole(sequence.camera, wrong);
+  lcec::MiscalibrationMonitor<double, lcec::test::OwnCamera> own(lcec::test::OwnCamera{sequence.camera}, wrong);
+  CHECK(own.edge_camera().fx() == doctest::Approx(sequence.camera.fx()).epsilon(1e-12));
+  CHECK(own.edge_camera().cx() == doctest::Approx(sequence.camera.cx()).epsilon(1e-12));
+  CHECK(own.edge_camera().width() == sequence.camera.width());
+  CHECK(own.edge_camera().height() == sequence.camera.height());
+  lcec::MonitorReport a, b;
+  for (const lcec::sim::SimScene& scene : sequence.scenes) {
+    a = pinhole.push(scene.cloud, scene.image);
+    b = own.push(scene.cloud, scene.image);
+    REQUIRE(a.used == b.used);
+    CHECK((a.offset.rotation_deg - b.offset.rotation_deg).norm() < 1e-3);
+    CHECK((a.offset.centre_m - b.offset.centre_m).norm() < 1e-4);
+  }
+  CHECK(b.decision == lcec::MonitorDecision::drifted);
+  CHECK(b.decision == a.decision);
+  // The model's own image size is what push() checks.
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { own.push(sequence.scenes[0].cloud, lcec::Image<lcec::Rgb8>(100, 50)); }), "the image is 100x50"));
+}
+
 TEST_CASE("MiscalibrationMonitor: bad input names the input") {
   const lcec::sim::StreetSequence& sequence = longer_street();
   lcec::Isometry3d nan = sequence.T_camera_lidar;

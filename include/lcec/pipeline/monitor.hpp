@@ -15,7 +15,9 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -27,6 +29,7 @@
 #include "lcec/core/point_traits.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/pipeline/quality.hpp"
+#include "lcec/projection/pinhole_view.hpp"
 
 namespace lcec {
 
@@ -76,6 +79,9 @@ struct MonitorOptions {
   }();
   /// Where the LiDAR sits in the cloud's frame (MountingPrior::lidar_origin).
   Eigen::Vector3d lidar_origin = Eigen::Vector3d::Zero();
+  /// For camera models other than PinholeCamera (a fisheye), the frames are watched through
+  /// this pinhole view of the camera, as the Calibrator calibrates them.
+  PinholeViewOptions pinhole_view{};
 
   void validate() const {
     if (window < 2) throw InvalidArgument("MonitorOptions::window must be >= 2, got " + std::to_string(window));
@@ -89,6 +95,7 @@ struct MonitorOptions {
     if (min_edge_points < 6) throw InvalidArgument("MonitorOptions::min_edge_points must be >= 6");
     edges.validate();
     if (!all_finite(lidar_origin)) throw InvalidArgument("MonitorOptions::lidar_origin must be finite");
+    pinhole_view.validate();
   }
 };
 
@@ -106,14 +113,15 @@ struct MonitorReport {
 /// Watches a stream of frames for a drifted T_camera_lidar. Not thread-safe: one caller.
 ///   MiscalibrationMonitor<double> monitor(camera, T_camera_lidar);
 ///   for (each frame) if (monitor.push(cloud, image).decision == MonitorDecision::drifted) ...
+/// `Camera` is any camera model; one other than PinholeCamera is watched through its pinhole
+/// view (MonitorOptions::pinhole_view), each image resampled into it.
 template <class Scalar = double, class Camera = PinholeCamera<Scalar>>
 class MiscalibrationMonitor {
  public:
   /// Throws InvalidArgument for a non-finite or non-rigid T_camera_lidar or bad options.
   MiscalibrationMonitor(const Camera& camera, const Isometry3<Scalar>& T_camera_lidar, const MonitorOptions& options = {})
-      : camera_(camera), options_(options) {
+      : camera_(camera), options_(options), edge_camera_(edge_camera_of(camera, options)) {
     check_camera_model<Camera>();
-    options_.validate();
     set_extrinsic(T_camera_lidar);
   }
 
@@ -142,10 +150,11 @@ class MiscalibrationMonitor {
       throw InvalidArgument("MiscalibrationMonitor::push: the image is " + std::to_string(image.width()) + "x" + std::to_string(image.height()) +
                             ", the camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
     }
-    return push(prepare_edge_frame(cloud, image, camera_, view_, options_.edges, renderer_));
+    if (pinhole_view_) return push(prepare_edge_frame(cloud, resample(image, *pinhole_view_), edge_camera_, view_, options_.edges, renderer_));
+    return push(prepare_edge_frame(cloud, image, edge_camera_, view_, options_.edges, renderer_));
   }
 
-  /// A frame already prepared with prepare_edge_frame(cloud, image, camera, view(), options().edges).
+  /// A frame already prepared with prepare_edge_frame(cloud, image, edge_camera(), view(), options().edges).
   MonitorReport push(EdgeFrame<Scalar> frame) {
     MonitorReport report;
     if (static_cast<int>(frame.size()) < options_.min_edge_points) {
@@ -153,9 +162,9 @@ class MiscalibrationMonitor {
     } else {
       std::vector<EdgeFrame<Scalar>> one;
       one.push_back(std::move(frame));
-      const Isometry3<Scalar> aligned = refine_edge_alignment(one, camera_, T_, detail::camera_centre(T_), options_.edges);
+      const Isometry3<Scalar> aligned = refine_edge_alignment(one, edge_camera_, T_, detail::camera_centre(T_), options_.edges);
       report.offset = pose_offset(aligned, T_);
-      const detail::Matrix6d information = detail::edge_information(one, camera_, aligned, options_.edges.tau_schedule_px.back());
+      const detail::Matrix6d information = detail::edge_information(one, edge_camera_, aligned, options_.edges.tau_schedule_px.back());
       report.used = report.offset.finite() && all_finite(information);
       if (!report.used) report.note = "the frame's alignment is not finite";
       if (report.used) window_.push_back({report.offset, information});
@@ -174,9 +183,23 @@ class MiscalibrationMonitor {
 
   /// The LiDAR edge view frames are prepared for.
   const Isometry3<Scalar>& view() const noexcept { return view_; }
+  /// The pinhole camera the edges are compared in: the camera itself, or its pinhole view.
+  const PinholeCamera<Scalar>& edge_camera() const noexcept { return edge_camera_; }
   const MonitorOptions& options() const noexcept { return options_; }
 
  private:
+  // Validates the options first: the view needs valid ones.
+  PinholeCamera<Scalar> edge_camera_of(const Camera& camera, const MonitorOptions& options) {
+    options.validate();
+    if constexpr (detail::is_pinhole_camera<Camera>::value) {
+      return camera.template cast<Scalar>();
+    } else {
+      static_assert(std::is_same<typename Camera::scalar, Scalar>::value, "MiscalibrationMonitor: a camera model other than PinholeCamera must have the monitor's Scalar");
+      pinhole_view_ = make_pinhole_view(camera, options.pinhole_view);
+      return pinhole_view_->camera;
+    }
+  }
+
   void decide(MonitorReport& report) const {
     const int k = static_cast<int>(window_.size());
     report.frames_in_window = k;
@@ -213,6 +236,8 @@ class MiscalibrationMonitor {
 
   Camera camera_;
   MonitorOptions options_;
+  std::optional<PinholeView<Scalar>> pinhole_view_;  // models other than PinholeCamera
+  PinholeCamera<Scalar> edge_camera_;
   Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
   Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
   struct WindowFrame {
