@@ -12,6 +12,8 @@
 ///  2. render(cloud, view camera, T_view_lidar, options.render), then
 ///     lidar_edge_points(view, options.jumps) (projection/lidar_edges.hpp: densified depth,
 ///     horizontal jumps > max(0.1 z, 0.3 m), the foreground point, each point once, row-major).
+///     With detection_scale s < 1 the view is rendered at s times its resolution for this step
+///     (a scan without rows), and the pixels found are mapped back to the full view.
 ///  3. Each edge point's position in the view is its exact sub-pixel projection (not the
 ///     integer pixel it won). Its neighbours are the <= direction_neighbours nearest *other*
 ///     edge points with image distance <= direction_radius_px (ties: lower edge number first).
@@ -21,7 +23,8 @@
 ///     vector towards it and the linearity 0; with none (or all coincident) the direction is
 ///     (0, 1) — vertical, what a horizontal-jump detector mostly finds — and the linearity 0.
 ///     Directions are unit tangents with the sign fixed so that y > 0, or y == 0 and x > 0.
-///     Neighbours are searched among all edge points, before any filtering.
+///     Neighbours are searched among all edge points, before any filtering; with
+///     direction_across_scan_lines only among those of the same kind of jump on other lines.
 ///  4. Filter: points with linearity >= min_linearity are kept. When min_points > 0 and that
 ///     keeps fewer than min_points, the threshold is lowered to the min_points-th largest
 ///     linearity (all points when there are fewer), so at least min(min_points, all) points
@@ -230,8 +233,8 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     // two. Adjacent pixels (a scan denser than the pixels) leave the silhouette inside the
     // foreground pixel: no move.
     const Isometry3<Scalar> T_lidar_view = T_view_lidar.inverse();
+    const Scalar adjacent = Scalar(1) / static_cast<Scalar>(options.detection_scale) + Scalar(1e-3);  // one detection pixel
     for (std::size_t k = 0; k < n; ++k) {
-      const Scalar adjacent = Scalar(1) / static_cast<Scalar>(options.detection_scale) + Scalar(1e-3);
       const bool column_gap = std::abs(found[k].background_x - found[k].pixel.x()) > adjacent;
       const bool row_gap = std::abs(found[k].background_y - found[k].pixel.y()) > adjacent;
       if (!column_gap && !row_gap) continue;
@@ -269,7 +272,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   const Scalar half_line = Scalar(0.5) / static_cast<Scalar>(options.detection_scale);
   const auto is_row_jump = [&](std::size_t k) { return found[k].background_y == found[k].pixel.y() && found[k].background_x != found[k].pixel.x(); };
   // Another kind of jump, or the same scan line: not a neighbour along this point's edge.
-  const auto on_same_scan_line = [&](std::size_t k, std::size_t j) {
+  const auto off_its_edge = [&](std::size_t k, std::size_t j) {
     const bool row_jump = is_row_jump(k);
     if (row_jump != is_row_jump(j)) return true;
     return row_jump ? std::abs(found[j].pixel.y() - found[k].pixel.y()) < half_line : std::abs(found[j].pixel.x() - found[k].pixel.x()) < half_line;
@@ -285,7 +288,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
     for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, gh - 1); ++y) {
       for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, gw - 1); ++x) {
         for (const std::size_t j : grid[static_cast<std::size_t>(y * gw + x)]) {
-          if (j == k || (options.direction_across_scan_lines && on_same_scan_line(k, j))) continue;
+          if (j == k || (options.direction_across_scan_lines && off_its_edge(k, j))) continue;
           const double d2 = (uv[j] - uv[k]).squaredNorm();
           if (d2 <= r2) candidates.emplace_back(d2, j);
         }
