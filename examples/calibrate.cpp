@@ -775,7 +775,7 @@ std::string json_quality(const lcec::QualityReport& q) {
   std::string s = "{\"verdict\": " + json_string(lcec::to_string(q.verdict)) + ", \"reason\": " + json_string(q.reason) +
                   ", \"sigma\": {\"rotation_deg\": " + json_array(q.sigma_rotation_deg) + ", \"centre_m\": " + json_array(q.sigma_centre_m) +
                   "}, \"independent_estimates\": " + std::to_string(q.independent_estimates) + ", \"edge_shift\": " + json_offset(q.edge_shift) + ", \"focal_contrast\": " + json_number(q.focal_contrast) +
-                  ", \"coarse_offset\": " + json_offset(q.coarse_offset);
+                  ", \"coarse_offset\": " + json_offset(q.coarse_offset) + ", \"scan_line_gap_deg\": " + json_number(q.scan_line_gap_deg);
   for (const auto& [name, offsets] : {std::pair{"scene_pnp", &q.scene_pnp}, std::pair{"scene_edges", &q.scene_edges}}) {
     s += std::string(", \"") + name + "\": [";
     for (std::size_t k = 0; k < offsets->size(); ++k) s += (k ? ", " : "") + json_offset((*offsets)[k]);
@@ -849,7 +849,8 @@ void print_result(const lcec::CalibrationResult<double>& result, const std::opti
             << uncertainty.centre_m.transpose() << " m (cloud x y z), "
             << (uncertainty.from_prior ? "the prior's (not vouched for)" : "from the independent estimates")
             << "\n1-sigma (independent estimates): rotation " << result.quality.sigma_rotation_deg.transpose()
-            << " deg (camera x y z), camera centre " << result.quality.sigma_centre_m.transpose() << " m (cloud x y z)"
+            << " deg (camera x y z), camera centre " << result.quality.sigma_centre_m.transpose() << " m (cloud x y z), with the floor of scan lines "
+            << result.quality.scan_line_gap_deg << " deg apart"
             << "\n1-sigma (joint cost curvature only): rotation " << sigma_r.transpose() << " deg, translation " << sigma_t.transpose() << " m"
             << "\ncorrespondences: " << result.correspondences << " from " << result.n_intensity << " intensity and " << result.n_depth
             << " depth views, " << result.rounds << " rounds" << std::setprecision(3) << "\ntimings (s): reading " << reading_seconds

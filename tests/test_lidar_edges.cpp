@@ -429,6 +429,54 @@ TEST_CASE("lidar_edges: direction_across_scan_lines keeps the two sides of a thi
   CHECK(bent_along >= across.size() / 2);
 }
 
+namespace {
+
+// A spinning LiDAR at the view's centre: beams every `step_deg` of elevation from -25 to +25
+// deg, 0.2 deg azimuth steps over +-60 deg, all hitting a sphere of 10 m. `skip(beam, azimuth)`
+// drops returns (no echo).
+template <class Skip>
+Cloud<double> spinning_scan(double step_deg, const Skip& skip) {
+  Cloud<double> cloud;
+  const int beams = static_cast<int>(std::floor(50.0 / step_deg + 1e-9)) + 1;
+  for (int b = 0; b < beams; ++b) {
+    const double elevation = (-25.0 + b * step_deg) * EIGEN_PI / 180.0;
+    for (int a = 0; a <= 600; ++a) {
+      const double azimuth_deg = -60.0 + 0.2 * a;
+      if (skip(b, azimuth_deg)) continue;
+      const double azimuth = azimuth_deg * EIGEN_PI / 180.0;
+      // LiDAR frame: x forward, y left, z up.
+      cloud.push_back(Vec4<double>(10 * std::cos(elevation) * std::cos(azimuth), 10 * std::cos(elevation) * std::sin(azimuth), 10 * std::sin(elevation), 1));
+    }
+  }
+  return cloud;
+}
+
+double scan_line_gap(const Cloud<double>& cloud, double f) {
+  const lcec::PinholeCamerad camera(f, f, 199.5, 149.5, 400, 300);
+  lcec::LidarEdgeOptions o;
+  o.margin_px = 0;
+  return lcec::lidar_edges(cloud, camera, lcec::front_facing_rotation<double>(), o).scan_line_gap_deg;
+}
+
+}  // namespace
+
+TEST_CASE("lidar_edges: scan_line_gap_deg is the elevation step of a spinning scan, with lines missing too") {
+  const auto none = [](int, double) { return false; };
+  // The view spans +-34 deg of azimuth at f = 300, where a line's pixel spacing is 1 / cos(34 deg)
+  // = 1.2 times the centre's: the elevation step is measured, not the pixel spacing.
+  CHECK(scan_line_gap(spinning_scan(2.0, none), 300) == doctest::Approx(2.0).epsilon(0.005));
+  CHECK(scan_line_gap(spinning_scan(4.0 / 3.0, none), 300) == doctest::Approx(4.0 / 3.0).epsilon(0.005));
+  // 0.4 deg at f = 1000 is 7 px; at f = 300 (2.1 px) the rows' rounding still averages out.
+  CHECK(scan_line_gap(spinning_scan(0.4, none), 1000) == doctest::Approx(0.4).epsilon(0.005));
+  CHECK(scan_line_gap(spinning_scan(0.4, none), 300) == doctest::Approx(0.4).epsilon(0.01));
+  // Every third line without returns left of centre (its neighbours then 4 deg apart there)
+  // and the top five lines only on the right: still the step.
+  const auto gappy = [](int beam, double azimuth_deg) { return (beam % 3 == 0 && azimuth_deg > 0) || (beam > 20 && azimuth_deg > -10); };
+  CHECK(scan_line_gap(spinning_scan(2.0, gappy), 300) == doctest::Approx(2.0).epsilon(0.005));
+  // One line: no column holds two points.
+  CHECK(std::isnan(scan_line_gap(spinning_scan(60.0, none), 300)));
+}
+
 TEST_CASE("sparse_scan_options: no column jumps, directions across scan lines, the rest as given") {
   lcec::CalibrationOptions given;
   given.matching_rounds = 3;

@@ -49,14 +49,15 @@ const lcec::sim::StreetSequence& longer_street() {
   return sequence;
 }
 
-Frames frames_for(const lcec::PinholeCamerad& camera) {
-  const lcec::sim::StreetSequence& sequence = street();
+Frames frames_of(const lcec::sim::StreetSequence& sequence, const lcec::PinholeCamerad& camera) {
   Frames frames;
   for (const lcec::sim::SimScene& scene : sequence.scenes) {
     frames.push_back(lcec::prepare_edge_frame(scene.cloud, scene.image, camera, lcec::levelled_edge_view(sequence.T_camera_lidar, 22.5)));
   }
   return frames;
 }
+
+Frames frames_for(const lcec::PinholeCamerad& camera) { return frames_of(street(), camera); }
 
 /// Per-scene estimates scattered about `centre` by about `rotation_deg` / `centre_m` per axis.
 ScenePoses scattered(const lcec::Isometry3d& centre, std::size_t count, double rotation_deg, double centre_m, std::uint64_t seed) {
@@ -346,6 +347,48 @@ TEST_CASE("information_weighted_error: over trials, its variance matches the spr
     // Monte Carlo error of a variance from 3000 draws is about 2.6 %; 10 % is a clear margin.
     CHECK(spread(i) == doctest::Approx(expected(i)).epsilon(0.1));
     CHECK(mean_sandwich(i) == doctest::Approx(expected(i)).epsilon(0.1));
+  }
+}
+
+TEST_CASE("assess_quality: the scan lines' gap floors the sigma about the camera's x axis and of its height, which no spread shows") {
+  const lcec::EdgeAlignmentOptions edges;
+  lcec::QualityOptions without;
+  without.scan_line_floor = false;
+  // The 64-beam street: lines 0.333 deg apart where the camera looks (the upper block).
+  {
+    const lcec::sim::StreetSequence& sequence = street();
+    const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+    const ScenePoses poses = scattered(truth, 3, 0.05, 0.01, 7);
+    const lcec::QualityReport floored = lcec::assess_quality(truth, truth, poses, frames_for(sequence.camera), sequence.camera, edges, lcec::QualityOptions{}, 1);
+    const lcec::QualityReport plain = lcec::assess_quality(truth, truth, poses, frames_for(sequence.camera), sequence.camera, edges, without, 1);
+    CHECK(floored.scan_line_gap_deg == doctest::Approx(10.33 / 31).epsilon(0.03));
+    CHECK(plain.scan_line_gap_deg == floored.scan_line_gap_deg);
+    const double floor = floored.scan_line_gap_deg / std::sqrt(12.0);
+    // The camera looks along the cloud's x axis, nearly level: the floor goes to the rotation
+    // about its x axis (the rest within its 1 deg of tilt), and to the camera's height, at
+    // the street's ~10 m some 2 cm.
+    CHECK(floored.sigma_rotation_deg.x() == doctest::Approx(std::hypot(plain.sigma_rotation_deg.x(), floor)).epsilon(1e-3));
+    CHECK((floored.sigma_rotation_deg.tail<2>() - plain.sigma_rotation_deg.tail<2>()).cwiseAbs().maxCoeff() < 1e-3);
+    CHECK(floored.sigma_centre_m.z() > std::hypot(plain.sigma_centre_m.z(), 0.01));
+    CHECK(floored.sigma_centre_m.z() < std::hypot(plain.sigma_centre_m.z(), 0.05));
+    CHECK(floored.sigma_centre_m.head<2>() == plain.sigma_centre_m.head<2>());
+    CHECK(floored.verdict == lcec::Verdict::reliable);
+  }
+  // 16 beams, 2 deg apart: agreeing estimates at the truth are not enough to vouch for the
+  // rotation about the camera's x axis (2 / sqrt(12) = 0.58 deg > 0.2).
+  {
+    lcec::sim::StreetOptions options;
+    options.scenes = 3;
+    options.supersample = 1;
+    options.lidar = lcec::sim::LidarModel::vlp16();
+    const lcec::sim::StreetSequence sequence = lcec::sim::make_street_sequence(options);
+    const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+    const ScenePoses poses = scattered(truth, 3, 0.05, 0.01, 7);
+    const lcec::QualityReport floored = lcec::assess_quality(truth, truth, poses, frames_of(sequence, sequence.camera), sequence.camera, edges, lcec::QualityOptions{}, 1);
+    CHECK(floored.scan_line_gap_deg == doctest::Approx(2.0).epsilon(0.01));
+    CHECK(floored.sigma_rotation_deg.x() >= 2.0 / std::sqrt(12.0) * 0.99);
+    CHECK(floored.verdict == lcec::Verdict::unreliable);
+    CHECK(contains(floored.reason, "rotation 1-sigma"));
   }
 }
 

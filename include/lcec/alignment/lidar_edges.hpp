@@ -30,6 +30,7 @@
 ///     linearity (all points when there are fewer), so at least min(min_points, all) points
 ///     are kept — more when several points tie at the lowered threshold. Kept points stay in
 ///     the row-major order of step 2.
+///  5. scan_line_gap_deg: detail::scan_line_spacing_deg of the (detection) view's index map.
 ///
 /// orientation_bin(tangent, bins): the bin of the edge NORMAL (tangent rotated by +90 deg,
 /// (tx, ty) -> (-ty, tx)) with the convention of image_edges.hpp: a = atan2(ny, nx) in degrees
@@ -43,6 +44,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <iterator>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -133,6 +135,11 @@ struct LidarEdges {
   std::vector<int> indices;
   /// Addition: edge points found before the linearity filter.
   std::size_t detected = 0;
+  /// Addition: the angle between consecutive scan lines, degrees, from the elevations of the
+  /// view's points down its columns (NaN when no column holds two).
+  /// Evidence across the lines is known only to within this (~0.33 deg for a 64-beam scan's
+  /// upper block, 1.33 / 2 deg for 32 / 16 beams); QualityReport turns it into a floor of the 1-sigma.
+  double scan_line_gap_deg = std::numeric_limits<double>::quiet_NaN();
 
   std::size_t size() const noexcept { return points_lidar.size(); }
 };
@@ -200,6 +207,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   const PinholeCamera<Scalar> detection_camera = coarse ? view_camera.scaled(static_cast<Scalar>(options.detection_scale)) : view_camera;
   const VirtualView<Scalar>& view = renderer.render(cloud, detection_camera, T_view_lidar, options.render);
   std::vector<EdgePoint<Scalar>> found = lidar_edge_points(view, options.jumps);
+  const double scan_line_gap_deg = detail::scan_line_spacing_deg(view.index, detection_camera.fx(), detection_camera.fy(), detection_camera.cx(), detection_camera.cy());
   const std::size_t n = found.size();
   if (coarse) {  // detection pixels -> full-resolution view pixels (pixel centres kept)
     const Scalar sx = view_camera.fx() / detection_camera.fx(), sy = view_camera.fy() / detection_camera.fy();
@@ -320,6 +328,7 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
 
   LidarEdges<Scalar> out;
   out.detected = n;
+  out.scan_line_gap_deg = scan_line_gap_deg;
   for (std::size_t k = 0; k < n; ++k) {
     if (!(linearity[k] >= threshold)) continue;
     out.points_lidar.push_back(points[k]);

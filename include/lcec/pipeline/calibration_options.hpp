@@ -125,7 +125,9 @@ inline CalibrationOptions non_repetitive_scan_options(CalibrationOptions options
 /// on streets 1-2; on streets 3-6 (README): 32 beams 3 of 4 within 0.5 deg / 0.1 m (defaults:
 /// 0 of 4), 16 beams 3 of 4. Without horizontal edges the rotation about the camera's x axis
 /// rests on the DPCM correspondences: at 16 beams on streets 1-2 it ended 1.5 and 1.2 deg off,
-/// the second with the verdict `success`.
+/// every estimate agreeing. The quality report's floor from the line gap
+/// (QualityOptions::scan_line_floor: 0.58 deg at 16 beams, 0.38 at 32) keeps such results
+/// from `success`.
 inline CalibrationOptions sparse_scan_options(CalibrationOptions options = {}) {
   options.edges.lidar.jumps.vertical_jumps = false;
   options.edges.lidar.direction_across_scan_lines = true;

@@ -9,13 +9,15 @@
 /// outliers nor the edge objective's bias); the joint edge alignment restarted from the
 /// result says whether the dense and the sparse evidence agree, and the same alignment with the
 /// focal lengths scaled a little either way whether the intrinsics fit (a wrong focal length
-/// biases every scene alike, which no spread shows).
+/// biases every scene alike, which no spread shows). Nor can the spread show how far apart
+/// the LiDAR's scan lines are, which limits every estimate alike: a floor from that gap.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -84,6 +86,16 @@ struct QualityOptions {
   /// spread cannot show.
   double sigma_floor_rotation_deg = 0.05;
   double sigma_floor_centre_m = 0.01;
+  /// Also in quadrature, from the scan itself: the LiDAR evidence lies on its scan lines, so a
+  /// feature's position across them is known only to within the line gap g
+  /// (LidarEdges::scan_line_gap_deg); every scene shares that geometry, so the spread cannot
+  /// show it. The rotation about the level axis across the optical axis (the camera's x for a
+  /// level camera) gets g / sqrt(12) (the 1-sigma of an offset uniform over the gap) and the
+  /// camera centre's height (the cloud's z) the same angle times the edge points' median
+  /// distance from the camera. At 16 beams (g = 2 deg) the synthetic streets 1-2 ended
+  /// 1.1-1.4 deg off about that axis, every estimate agreeing, one of them with 1-sigma 0.09 deg
+  /// and `success`; a 64-beam scan (0.33 deg where the camera looks) gets 0.1 deg.
+  bool scan_line_floor = true;
   /// The edge alignments from the result (the joint one and one per scene): fine taus only,
   /// a local check. With the coarse stage's 20-10-5-3 the joint one moved right results on
   /// KITTI raw frames 0:5 by 0.38-0.43 deg (another local minimum); with 5-3 by <= 0.06 deg,
@@ -143,9 +155,19 @@ struct QualityReport {
   /// with the camera's own; NaN when the camera model cannot be scaled or there are no frames.
   double focal_contrast = std::numeric_limits<double>::quiet_NaN();
   PoseOffset coarse_offset;       ///< the coarse stage's pose
+  /// The median of the scenes' LidarEdges::scan_line_gap_deg (NaN without edge frames).
+  double scan_line_gap_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 namespace detail {
+
+/// The element of rank size / 2 (NaN for none).
+inline double median_of(std::vector<double> values) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
 
 /// Root-mean-square of the finite offsets per axis, over sqrt(count): the standard error of a
 /// mean of that many estimates scattered like them about the result.
@@ -274,6 +296,7 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   local.tau_schedule_px = options.edge_tau_schedule_px;
   const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
   std::vector<detail::Matrix6d> scene_information;
+  double scan_line_distance = 0;  // median distance of the edge points from the camera, metres
   if (!frames.empty()) {
     // The camera's own focal lengths, then scaled by 1 - probe and 1 + probe (when it can be).
     const int variants = has_focal_scale_v<Camera> ? 3 : 1;
@@ -291,6 +314,13 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
       }
     });
     if (variants == 3 && cost[0] > 0) report.focal_contrast = std::min(cost[1], cost[2]) / cost[0] - 1.0;
+    std::vector<double> gaps, distances;
+    for (const EdgeFrame<Scalar>& frame : frames) {
+      if (std::isfinite(frame.lidar.scan_line_gap_deg)) gaps.push_back(frame.lidar.scan_line_gap_deg);
+      for (const auto& p : frame.lidar.points_lidar) distances.push_back(static_cast<double>((p - anchor).norm()));
+    }
+    report.scan_line_gap_deg = detail::median_of(std::move(gaps));
+    if (!distances.empty()) scan_line_distance = detail::median_of(std::move(distances));
     // One frame per alignment: moved, not copied (a frame holds its distance fields).
     std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
     for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
@@ -329,6 +359,20 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   };
   report.sigma_rotation_deg = combine(pnp_rotation, edge_rotation, options.sigma_floor_rotation_deg);
   report.sigma_centre_m = combine(pnp_centre, edge_centre, options.sigma_floor_centre_m);
+  if (options.scan_line_floor && std::isfinite(report.scan_line_gap_deg)) {
+    // The lines run level in the cloud's frame (levelled_edge_view): the elevation is what
+    // they leave uncertain, a rotation about the level axis across the optical axis and the
+    // camera centre's height (the cloud's z).
+    const double rotation_floor = report.scan_line_gap_deg / std::sqrt(12.0);
+    const double centre_floor = scan_line_distance * std::tan(rotation_floor * (3.14159265358979323846 / 180.0));
+    const Eigen::Matrix3d R = T.linear().template cast<double>();
+    const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(R.row(2).transpose());  // level, across the optical axis
+    if (across.norm() > 1e-9) {
+      const Eigen::Vector3d floors = (R * across.normalized()).cwiseAbs() * rotation_floor;  // about the camera's x y z
+      report.sigma_rotation_deg = (report.sigma_rotation_deg.cwiseAbs2() + floors.cwiseAbs2()).cwiseSqrt().eval();
+    }
+    report.sigma_centre_m.z() = std::hypot(report.sigma_centre_m.z(), centre_floor);
+  }
 
   std::string failed;
   const auto check = [&](double value, double limit, const std::string& what) {

@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -102,12 +103,106 @@ struct EdgePoint {
 
 namespace detail {
 
+/// The value of rank total / 2 of a histogram (counts[v] of value v), -1 when it is empty.
+inline int histogram_median(const std::size_t* counts, std::size_t total) {
+  if (total == 0) return -1;
+  std::size_t below = 0;
+  int value = 0;
+  while (below + counts[value] <= total / 2) below += counts[value++];
+  return value;
+}
+
+/// The angle between consecutive scan lines of the index map of a pinhole view (fx, fy, cx,
+/// cy), degrees: down each column, the elevation differences between consecutive occupied
+/// pixels (elevation e = atan(v / sqrt(1 + u^2)) of the pixel's ray (u, v, 1), so that a line
+/// spaced evenly in elevation measures the same across the image, although its pixel spacing
+/// grows with 1 / cos of the azimuth), in every other column, a pixel being occupied when its
+/// row holds a point within one azimuth step to its right (the median run of empty pixels of
+/// every 8th row plus one; otherwise a column that falls between two azimuth samples of a line
+/// skips it). The result is the mean of the differences within 25 % (and one pixel's
+/// rounding) of the most common one (0.02 deg bins up to 5 deg: a line without a return, the
+/// sky above a roof, doubles a difference without changing the most common). NaN when no
+/// column has two occupied pixels.
+inline double scan_line_spacing_deg(const Image<std::int32_t>& index, double fx, double fy, double cx, double cy) {
+  constexpr double bin_deg = 0.02, deg = 180.0 / 3.14159265358979323846;
+  constexpr std::size_t bins = 250;
+  const int w = index.width(), h = index.height();
+  // The azimuth step: the median run of empty pixels along every 8th row, plus one.
+  int step = 1;
+  {
+    std::array<std::size_t, 64> runs{};
+    std::size_t count = 0;
+    for (int y = 0; y < h; y += 8) {
+      const std::int32_t* row = index.row(y);
+      int left = -1;
+      for (int x = 0; x < w; ++x) {
+        if (row[x] < 0) continue;
+        if (left >= 0 && x - left - 1 < 64) {
+          ++runs[static_cast<std::size_t>(x - left - 1)];
+          ++count;
+        }
+        left = x;
+      }
+    }
+    step = std::max(histogram_median(runs.data(), count), 0) + 1;
+  }
+  std::vector<double> s2(static_cast<std::size_t>(w)), s(static_cast<std::size_t>(w));  // 1 + u^2 and its root per column
+  for (int x = 0; x < w; ++x) {
+    s2[static_cast<std::size_t>(x)] = 1.0 + ((x - cx) / fx) * ((x - cx) / fx);
+    s[static_cast<std::size_t>(x)] = std::sqrt(s2[static_cast<std::size_t>(x)]);
+  }
+  // atan(v1 / s) - atan(v0 / s) = atan(s (v1 - v0) / (s^2 + v0 v1)), with atan(t) ~ t - t^3 / 3
+  // (t < 0.1 rad for the differences kept: relative error < 2e-5).
+  const auto elevation_difference = [&](int x, int y0, int y1) {
+    const double v0 = (y0 - cy) / fy, v1 = (y1 - cy) / fy;
+    const double t = s[static_cast<std::size_t>(x)] * (v1 - v0) / (s2[static_cast<std::size_t>(x)] + v0 * v1);
+    return (t - t * t * t / 3.0) * deg;
+  };
+  std::vector<std::size_t> counts(bins, 0);
+  std::vector<double> sums(bins, 0.0);
+  std::vector<int> above(static_cast<std::size_t>(w), -1);  // each column's last occupied row
+  for (int y = 0; y < h; ++y) {
+    const std::int32_t* row = index.row(y);
+    int done = -1;  // the columns up to here are this row's already
+    for (int x = 0; x < w; ++x) {
+      if (row[x] < 0) continue;
+      // The point occupies the step columns ending at it; every other one is enough samples.
+      for (int c = std::max(done + 1, x - step + 1); c <= x; ++c) {
+        if (c % 2 != 0) continue;
+        int& last = above[static_cast<std::size_t>(c)];
+        if (last >= 0) {
+          const double difference = elevation_difference(c, last, y);
+          const std::size_t bin = static_cast<std::size_t>(difference / bin_deg);
+          if (bin < bins) {
+            ++counts[bin];
+            sums[bin] += difference;
+          }
+        }
+        last = y;
+      }
+      done = x;
+    }
+  }
+  const std::size_t mode = static_cast<std::size_t>(std::max_element(counts.begin(), counts.end()) - counts.begin());
+  if (counts[mode] == 0) return std::numeric_limits<double>::quiet_NaN();
+  const double centre = (static_cast<double>(mode) + 0.5) * bin_deg;
+  const double window = 0.25 * centre + std::atan(1.0 / fy) * deg;  // 25 % and a pixel's rounding
+  double sum = 0, count = 0;
+  for (std::size_t k = 0; k < bins; ++k) {
+    const double at = (static_cast<double>(k) + 0.5) * bin_deg;
+    if (std::abs(at - centre) > window) continue;
+    sum += sums[k];
+    count += static_cast<double>(counts[k]);
+  }
+  return count > 0 ? sum / count : centre;
+}
+
 /// The automatic max_horizontal_gap_px (first) and max_vertical_gap_px (second): 1.5 x the
 /// median run of empty pixels between consecutive points of a row (column) of the index map
 /// — the scan's azimuth (beam) step in pixels —, >= 2. Both from one pass over the map, row
 /// by row (the order it is stored in).
 inline std::pair<int, int> automatic_gaps(const Image<std::int32_t>& index) {
-  // Each median (of the runs < 64) from a histogram: the element of rank count / 2.
+  // Each median (of the runs < 64) from a histogram.
   std::array<std::size_t, 64> row_runs{}, column_runs{};
   std::size_t row_count = 0, column_count = 0;
   const int w = index.width(), h = index.height();
@@ -130,14 +225,8 @@ inline std::pair<int, int> automatic_gaps(const Image<std::int32_t>& index) {
       last = y;
     }
   }
-  const auto gap = [](const std::array<std::size_t, 64>& runs, std::size_t count) {
-    if (count == 0) return 2;
-    std::size_t below = 0;
-    int median = 0;
-    while (below + runs[static_cast<std::size_t>(median)] <= count / 2) below += runs[static_cast<std::size_t>(median++)];
-    return std::max(2, static_cast<int>(std::ceil(1.5 * median)));
-  };
-  return {gap(row_runs, row_count), gap(column_runs, column_count)};
+  const auto gap = [](int median) { return median < 0 ? 2 : std::max(2, static_cast<int>(std::ceil(1.5 * median))); };
+  return {gap(histogram_median(row_runs.data(), row_count)), gap(histogram_median(column_runs.data(), column_count))};
 }
 
 }  // namespace detail
