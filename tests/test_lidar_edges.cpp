@@ -475,6 +475,12 @@ TEST_CASE("lidar_edges: scan_line_gap_deg is the elevation step of a spinning sc
   CHECK(scan_line_gap(spinning_scan(2.0, gappy), 300) == doctest::Approx(2.0).epsilon(0.005));
   // One line: no column holds two points.
   CHECK(std::isnan(scan_line_gap(spinning_scan(60.0, none), 300)));
+  // Not measured when not asked for.
+  lcec::LidarEdgeOptions o;
+  o.margin_px = 0;
+  o.measure_scan_line_gap = false;
+  const lcec::PinholeCamerad camera(300, 300, 199.5, 149.5, 400, 300);
+  CHECK(std::isnan(lcec::lidar_edges(spinning_scan(2.0, none), camera, lcec::front_facing_rotation<double>(), o).scan_line_gap_deg));
 }
 
 TEST_CASE("sparse_scan_options: no column jumps, directions across scan lines, the rest as given") {

@@ -30,7 +30,8 @@
 ///     linearity (all points when there are fewer), so at least min(min_points, all) points
 ///     are kept — more when several points tie at the lowered threshold. Kept points stay in
 ///     the row-major order of step 2.
-///  5. scan_line_gap_deg: detail::scan_line_spacing_deg of the (detection) view's index map.
+///  5. scan_line_gap_deg (with measure_scan_line_gap): detail::scan_line_spacing_deg of the
+///     (detection) view's index map.
 ///
 /// orientation_bin(tangent, bins): the bin of the edge NORMAL (tangent rotated by +90 deg,
 /// (tx, ty) -> (-ty, tx)) with the convention of image_edges.hpp: a = atan2(ny, nx) in degrees
@@ -94,6 +95,9 @@ struct LidarEdgeOptions {
   /// edges" with linearity 1 that the image does not have), or a car's side takes the
   /// direction of its roof.
   bool direction_across_scan_lines = false;
+  /// Measure LidarEdges::scan_line_gap_deg (~2 ms a KITTI view); off leaves it NaN (the
+  /// miscalibration monitor, which does not use it).
+  bool measure_scan_line_gap = true;
 
   void validate() const {
     if (margin_px < 0 || margin_px > 10000) {
@@ -207,7 +211,10 @@ LidarEdges<typename Camera::scalar> lidar_edges(const Cloud& cloud, const Camera
   const PinholeCamera<Scalar> detection_camera = coarse ? view_camera.scaled(static_cast<Scalar>(options.detection_scale)) : view_camera;
   const VirtualView<Scalar>& view = renderer.render(cloud, detection_camera, T_view_lidar, options.render);
   std::vector<EdgePoint<Scalar>> found = lidar_edge_points(view, options.jumps);
-  const double scan_line_gap_deg = detail::scan_line_spacing_deg(view.index, detection_camera.fx(), detection_camera.fy(), detection_camera.cx(), detection_camera.cy());
+  const double scan_line_gap_deg =
+      options.measure_scan_line_gap
+          ? detail::scan_line_spacing_deg(view.index, detection_camera.fx(), detection_camera.fy(), detection_camera.cx(), detection_camera.cy())
+          : std::numeric_limits<double>::quiet_NaN();
   const std::size_t n = found.size();
   if (coarse) {  // detection pixels -> full-resolution view pixels (pixel centres kept)
     const Scalar sx = view_camera.fx() / detection_camera.fx(), sy = view_camera.fy() / detection_camera.fy();

@@ -75,6 +75,7 @@ struct MonitorOptions {
     o.tau_schedule_px = {10.0, 5.0, 3.0};
     o.iterations_per_tau = 15;
     o.distance_cap_px = o.largest_tau_px() + 2 * o.coarsest_scale();  // the smallest exact cap: 10 + 2 half-resolution pixels
+    o.lidar.measure_scan_line_gap = false;  // a calibration's quality report uses it, not the monitor
     return o;
   }();
   /// Where the LiDAR sits in the cloud's frame (MountingPrior::lidar_origin).
