@@ -84,6 +84,8 @@ else()
 endif()
 lcec_add_test(test_prior lcec::lcec)
 lcec_add_test(test_quality lcec::lcec)
+lcec_add_test(test_online lcec::lcec)
+target_link_libraries(test_online PRIVATE lcec::compiled)
 
 if(LCEC_WITH_IO)
   lcec_add_test(test_projection_kitti lcec::io)

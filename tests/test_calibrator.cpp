@@ -302,6 +302,8 @@ TEST_CASE("Calibrator: bad input names the scene and the fault") {
   guess.translation().x() = std::numeric_limits<double>::infinity();
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { calibrator.add_scene(sequence.scenes[0].cloud, image, guess); }), "initial guess has a non-finite"));
   CHECK(calibrator.size() == 0);  // nothing was stored
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { calibrator.remove_scene(0); }), "remove_scene: scene 0 does not exist (0 scenes)"));
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { calibrator.discriminate_scene(3); }), "discriminate_scene: scene 3 does not exist"));
 
   const lcec::CalibrationResult<double> none = calibrator.solve();
   CHECK(none.status == lcec::CalibrationStatus::no_scenes);

@@ -34,6 +34,7 @@
 #include "lcec/pipeline/calibration_options.hpp"
 #include "lcec/pipeline/calibrator.hpp"
 #include "lcec/pipeline/monitor.hpp"
+#include "lcec/pipeline/online_calibrator.hpp"
 #include "lcec/pipeline/prior.hpp"
 #include "lcec/pipeline/quality.hpp"
 #include "lcec/projection/ground.hpp"

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <type_traits>
@@ -161,13 +162,52 @@ struct CalibrationProgress {
 
 namespace detail {
 
-/// A scene as Calibrator stores it: the cloud as PointXYZI, the image at the working resolution.
+/// A scene as Calibrator stores it: the cloud as PointXYZI, the image at the working
+/// resolution, and the discriminator's result when Calibrator::discriminate_scene() ran it
+/// (solve() reuses it when its views were centred where solve() centres them).
 template <class Scalar>
 struct CalibrationScene {
   std::vector<PointXYZI> cloud;
   Image<Rgb8> image;
   std::optional<Isometry3<Scalar>> initial_guess;
+  std::shared_ptr<const SceneDiscrimination<Scalar>> discrimination;
+  Isometry3<Scalar> discrimination_centre = Isometry3<Scalar>::Identity();
 };
+
+/// The prior the search is sized by: the options', else the first scene's guess with the
+/// default uncertainty, else the default.
+template <class Scalar>
+MountingPrior search_prior(const std::vector<CalibrationScene<Scalar>>& scenes, const CalibrationOptions& options) {
+  MountingPrior prior;
+  if (options.prior) return *options.prior;
+  for (const CalibrationScene<Scalar>& scene : scenes) {
+    if (scene.initial_guess) {
+      prior.T_camera_lidar = scene.initial_guess->template cast<double>();
+      break;
+    }
+  }
+  return prior;
+}
+
+/// Where scene t's discriminator views are centred: its own guess, else the prior's pose.
+template <class Scalar>
+Isometry3<Scalar> discriminator_centre(const CalibrationScene<Scalar>& scene, const MountingPrior& prior) {
+  return scene.initial_guess ? *scene.initial_guess : prior.T_camera_lidar.template cast<Scalar>();
+}
+
+/// Appends `cloud`'s points, moved by T (none: as they are), to `points`; `what` names the
+/// cloud in errors (a non-finite coordinate is an InvalidArgument).
+template <class Cloud>
+void append_cloud(const Cloud& cloud, const std::optional<Isometry3d>& T, const std::string& what, std::vector<PointXYZI>& points) {
+  std::size_t i = 0;
+  for (const auto& p : cloud) {
+    Eigen::Vector3f xyz = point_xyz<float>(p);
+    if (!all_finite(xyz)) throw InvalidArgument(what + " point " + std::to_string(i) + " has a non-finite coordinate");
+    if (T) xyz = (*T * xyz.cast<double>()).template cast<float>();
+    points.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
+    ++i;
+  }
+}
 
 /// Forwards solve()'s progress to the user's callback, one call at a time.
 struct ProgressSink {
@@ -268,6 +308,29 @@ class Calibrator {
   }
 
   std::size_t size() const noexcept { return scenes_.size(); }
+
+  /// Drops scene `index` (the later scenes' indices move down by one). Throws InvalidArgument
+  /// for an index out of range.
+  void remove_scene(std::size_t index) {
+    check_index(index, "remove_scene");
+    scenes_.erase(scenes_.begin() + static_cast<std::ptrdiff_t>(index));
+  }
+
+  /// The scene discriminator (Sect. III-A) on scene `index`, as solve() runs it: the working
+  /// image, its views centred on the scene's guess or the prior's pose. The result is kept,
+  /// and solve() uses it instead of running the discriminator again while that centre holds
+  /// (OnlineCalibrator ranks scenes by it). Throws InvalidArgument for an index out of range.
+  const SceneDiscrimination<Scalar>& discriminate_scene(std::size_t index) {
+    check_index(index, "discriminate_scene");
+    Scene& scene = scenes_[index];
+    const Isometry3<Scalar> centre = detail::discriminator_centre(scene, detail::search_prior(scenes_, options_));
+    if (!scene.discrimination || !(scene.discrimination_centre.matrix() == centre.matrix())) {
+      scene.discrimination = std::make_shared<const SceneDiscrimination<Scalar>>(scene_discriminator(
+          scene.cloud, scene.image, working_camera_, SegmenterRef(segmenter_), DepthEstimatorRef(depth_estimator_), options_.discriminator, &centre));
+      scene.discrimination_centre = centre;
+    }
+    return *scene.discrimination;
+  }
   const CalibrationOptions& options() const noexcept { return options_; }
   const Camera& camera() const noexcept { return camera_; }
   /// The camera of the image-side stages: camera() (or, for other models than PinholeCamera,
@@ -286,17 +349,10 @@ class Calibrator {
 
   std::string scene_name() const { return "Calibrator::add_scene: scene " + std::to_string(scenes_.size()); }
 
-  /// Appends `cloud`'s points, moved by T (none: as they are), to `points`; `what` names the
-  /// cloud in errors.
-  template <class Cloud>
-  static void append_points(const Cloud& cloud, const std::optional<Isometry3d>& T, const std::string& what, std::vector<PointXYZI>& points) {
-    std::size_t i = 0;
-    for (const auto& p : cloud) {
-      Eigen::Vector3f xyz = point_xyz<float>(p);
-      if (!all_finite(xyz)) throw InvalidArgument(what + " point " + std::to_string(i) + " has a non-finite coordinate");
-      if (T) xyz = (*T * xyz.cast<double>()).template cast<float>();
-      points.push_back(PointXYZI{xyz.x(), xyz.y(), xyz.z(), point_intensity<float>(p)});
-      ++i;
+  void check_index(std::size_t index, const char* function) const {
+    if (index >= scenes_.size()) {
+      throw InvalidArgument(std::string("Calibrator::") + function + ": scene " + std::to_string(index) + " does not exist (" +
+                            std::to_string(scenes_.size()) + " scenes)");
     }
   }
 
@@ -311,7 +367,7 @@ class Calibrator {
       const Isometry3d& T = sweeps[k].T_scene_sweep;
       if (!all_finite(T.matrix())) throw InvalidArgument(sweep + ": T_scene_sweep has a non-finite entry");
       if (!is_rotation(Eigen::Matrix3d(T.linear()), 1e-6)) throw InvalidArgument(sweep + ": T_scene_sweep's rotation part is not a rotation");
-      append_points(sweeps[k].cloud, T.isApprox(Isometry3d::Identity(), 0.0) ? std::nullopt : std::optional<Isometry3d>(T), sweep + ": cloud", points);
+      detail::append_cloud(sweeps[k].cloud, T.isApprox(Isometry3d::Identity(), 0.0) ? std::nullopt : std::optional<Isometry3d>(T), sweep + ": cloud", points);
     }
     return store_points(std::move(points), image, guess, name);
   }
@@ -320,7 +376,7 @@ class Calibrator {
   SceneReport<Scalar> store(const Cloud& cloud, const Image<Rgb8>& image, const std::optional<Isometry3<Scalar>>& guess) {
     const std::string name = scene_name();
     std::vector<PointXYZI> points;
-    append_points(cloud, std::nullopt, name + ": cloud", points);
+    detail::append_cloud(cloud, std::nullopt, name + ": cloud", points);
     return store_points(std::move(points), image, guess, name);
   }
 
@@ -385,17 +441,7 @@ CalibrationResult<Scalar> detail::solve_calibration(const std::vector<Calibratio
     return result;
   }
   const int threads = options.num_threads;
-  // The prior: the options', else the first guess with the default uncertainty, else the default.
-  if (options.prior) {
-    result.prior = *options.prior;
-  } else {
-    for (const Scene& scene : scenes) {
-      if (scene.initial_guess) {
-        result.prior.T_camera_lidar = scene.initial_guess->template cast<double>();
-        break;
-      }
-    }
-  }
+  result.prior = search_prior(scenes, options);
   result.T_start = result.prior.T_camera_lidar.template cast<Scalar>();
   const auto centre_of = [&](std::size_t t) -> const Isometry3<Scalar>& {
     return scenes[t].initial_guess ? *scenes[t].initial_guess : result.T_start;
@@ -407,12 +453,17 @@ CalibrationResult<Scalar> detail::solve_calibration(const std::vector<Calibratio
     result.scenes[t].initial_guess = scenes[t].initial_guess.has_value();
   }
 
-  // 1. Discriminator: densities and view counts; its camera masks are reused by DPCM.
+  // 1. Discriminator: densities and view counts; its camera masks are reused by DPCM. A
+  // result discriminate_scene() kept is used when its views sit where these would.
   auto t_stage = Clock::now();
   std::vector<SceneDiscrimination<Scalar>> discrimination(n);
   detail::parallel_for(n, threads, [&](std::size_t t) {
-    discrimination[t] = scene_discriminator(scenes[t].cloud, scenes[t].image, camera, segmenter, depth_estimator,
-                                            options.discriminator, &centre_of(t));
+    const Scene& stored = scenes[t];
+    if (stored.discrimination && stored.discrimination_centre.matrix() == centre_of(t).matrix()) {
+      discrimination[t] = *stored.discrimination;
+    } else {
+      discrimination[t] = scene_discriminator(stored.cloud, stored.image, camera, segmenter, depth_estimator, options.discriminator, &centre_of(t));
+    }
     SceneReport<Scalar>& scene = result.scenes[t];
     const SceneDiscrimination<Scalar>& d = discrimination[t];
     scene.camera_rgb = d.camera_rgb;
