@@ -20,4 +20,8 @@ if(LCEC_WITH_IO)
   target_link_libraries(lcec_calibrate PRIVATE lcec::compiled)
   set_target_properties(lcec_calibrate PROPERTIES OUTPUT_NAME lcec-calibrate)
   install(TARGETS lcec_calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # OnlineCalibrator in a host's loop: a drive pushed as a stream at its frame rate.
+  lcec_add_example(lcec_online_stream online_stream.cpp lcec::io)
+  target_link_libraries(lcec_online_stream PRIVATE lcec::compiled)
+  set_target_properties(lcec_online_stream PROPERTIES OUTPUT_NAME lcec-online-stream)
 endif()

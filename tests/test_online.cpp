@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -251,6 +252,10 @@ TEST_CASE("OnlineCalibrator: the estimate is the batch calibration of the kept s
     online.work_until_idle();
   }
   CHECK(online.status().monitor.decision == lcec::MonitorDecision::calibrated);
+  // Standing still adds no evidence: a frame like the last monitored one is not monitored.
+  CHECK(online.push(sequence.scenes[2].cloud, sequence.scenes[2].image, time += 0.1, sequence.scenes[2].T_world_lidar).action ==
+        lcec::PushAction::skipped);
+  CHECK(online.work_until_idle().empty());
 
   // Knocked: the monitor reports drift within its window and the calibration starts over.
   const lcec::Isometry3d knock = bump();
@@ -319,9 +324,11 @@ TEST_CASE("OnlineCalibrator: while work() runs on another thread, push(), estima
     segmenter.gate->changed.wait(lock, [&] { return segmenter.gate->entered; });
   }
   // The worker is inside the segmenter now.
+  CHECK(online.status().working);
   CHECK(online.work().kind == lcec::WorkKind::busy);
+  CHECK(contains(online.push(sequence.scenes[0].cloud, sequence.scenes[0].image, 0.05).reason, "like the candidate being ranked"));
   CHECK(online.push(sequence.scenes[1].cloud, sequence.scenes[1].image, 0.1).action == lcec::PushAction::candidate);
-  CHECK(online.status().frames == 2);
+  CHECK(online.status().frames == 3);
   CHECK(online.estimate().status == lcec::CalibrationStatus::no_scenes);
   {
     const std::lock_guard<std::mutex> lock(segmenter.gate->mutex);
@@ -329,7 +336,26 @@ TEST_CASE("OnlineCalibrator: while work() runs on another thread, push(), estima
   }
   segmenter.gate->changed.notify_all();
   worker.join();
+  CHECK_FALSE(online.status().working);
   CHECK(ranked.kind == lcec::WorkKind::assessed);
   CHECK(contains(ranked.message, "not kept: no features"));
   CHECK(online.status().scenes == 0);
+}
+
+/// A segmenter that fails.
+struct ThrowingSegmenter {
+  std::vector<lcec::Mask> operator()(const lcec::Image<float>&, lcec::ImageKind) const { throw std::runtime_error("segmenter down"); }
+};
+
+TEST_CASE("OnlineCalibrator: a callable that throws in work() leaves the kept scenes as they were") {
+  const lcec::sim::StreetSequence& sequence = street();
+  lcec::OnlineCalibrator<double, ThrowingSegmenter> online(sequence.camera, {}, quiet_options());
+  online.push(sequence.scenes[0].cloud, sequence.scenes[0].image, 0.0);
+  CHECK_THROWS_WITH_AS(online.work(), "segmenter down", std::runtime_error);
+  const lcec::OnlineStatus status = online.status();
+  CHECK(status.scenes == 0);
+  CHECK_FALSE(status.working);
+  CHECK_FALSE(status.pending);
+  // The dropped candidate no longer shadows its copies.
+  CHECK(online.push(sequence.scenes[0].cloud, sequence.scenes[0].image, 0.1).action == lcec::PushAction::candidate);
 }

@@ -84,8 +84,6 @@ CalibrationError<Scalar> calibration_error(const Isometry3<Scalar>& T_camera_lid
   return e;
 }
 
-/// "e_r 0.123 deg (yaw 0.100, pitch 0.050, roll 0.050), e_t 0.0123 m (x 0.0100, y 0.0050,
-/// z 0.0050)": degrees with 3 decimals, metres with 4.
 /// A start at a given distance from the truth, for accuracy-vs-start experiments: T_true's
 /// rotation turned (on the left) by exactly `angle_deg` about a random axis and its camera
 /// centre moved by exactly `distance_m` in a random direction, so that the geodesic angle and
@@ -112,6 +110,8 @@ Isometry3<Scalar> perturbed_pose(const Isometry3<Scalar>& T_true, double angle_d
   return T;
 }
 
+/// "e_r 0.123 deg (yaw 0.100, pitch 0.050, roll 0.050), e_t 0.0123 m (x 0.0100, y 0.0050,
+/// z 0.0050)": degrees with 3 decimals, metres with 4.
 template <class Scalar>
 std::string to_string(const CalibrationError<Scalar>& e) {
   std::ostringstream out;

@@ -15,9 +15,12 @@
 /// fill the buffer with copies. work() does the rest, one unit per call: the miscalibration
 /// monitor on the latest frame, the scene discriminator on a candidate (its feature density,
 /// Eq. 2, ranks the scenes: at most max_scenes are kept, the least dense dropped), or a solve
-/// over the kept scenes. After a `success` the monitor watches the stream; when it reports
-/// drift, the scenes (taken with the old mounting) are dropped and the calibration starts over
-/// from the frames that follow, its prior centred on the last estimate.
+/// over the kept scenes. Once max_scenes are kept and a solve says `success`, the monitor
+/// watches the stream (frames new against the last one it saw: a car standing still adds the
+/// same evidence again); when it reports drift, the scenes (taken with the old mounting) are
+/// dropped and the calibration starts over from the frames that follow, its prior centred on
+/// the last `success`. Not before the buffer is full: on KITTI raw a 3-scene `success` 0.45 deg
+/// off was `drifted` to the monitor (0.65 deg), which judges the estimate as much as the mounting.
 ///
 /// Threads. No thread is started here. push(), estimate(), status() and wait_for_work() may
 /// be called from any thread, concurrently with work(); they hold an internal lock only for
@@ -63,14 +66,17 @@ struct OnlineOptions {
   double min_travel_m = 2.0;
   double min_turn_deg = 10.0;
   /// Without poses: a frame is a candidate when its thumbnail's correlation with every kept
-  /// scene's and pending candidate's is below this (1 = the same picture).
-  double max_image_correlation = 0.9;
+  /// scene's and pending candidate's is below this (1 = the same picture). Measured: a
+  /// simulated standing car 1.000; the shared KITTI raw drive (slow traffic, frames 0.4 s
+  /// apart) 0.91-0.98 between neighbours, KITTI-360 (0.5 s) 0.55-0.90. At 0.9 the online
+  /// calibrator kept every other KITTI raw frame and ended 0.61 deg off.
+  double max_image_correlation = 0.97;
   /// Width of the grey thumbnails compared (their height follows the image's aspect).
   int thumbnail_width = 48;
   /// Candidates waiting for work(); a newer one supersedes the oldest when full.
   int max_pending = 2;
-  /// Watch the stream with the miscalibration monitor after a `success`, and start over when
-  /// it reports drift.
+  /// Watch the stream with the miscalibration monitor after a `success` with max_scenes kept,
+  /// and start over when it reports drift.
   bool monitor = true;
   bool recalibrate_on_drift = true;
   MonitorOptions monitor_options{};
@@ -146,6 +152,7 @@ struct OnlineStatus {
   int solves = 0;
   int recalibrations = 0;  ///< drift reports that started the calibration over
   bool pending = false;    ///< work() has something to do
+  bool working = false;    ///< a work() call is in progress
   MonitorReport monitor;   ///< of the last monitored frame (not_enough_evidence before any)
 };
 
@@ -208,6 +215,7 @@ class OnlineCalibrator {
     online_.validate();
     start_over(options_.prior);
     result_.reason = "no scenes yet: " + std::to_string(online_.min_scenes) + " needed before the first solve";
+    counters_.monitor.reason = "no frame monitored yet";
   }
 
   /// One frame: its cloud (any point type), its image at the camera's size, its time (s,
@@ -230,6 +238,11 @@ class OnlineCalibrator {
     std::unique_lock<std::mutex> working(work_mutex_, std::try_to_lock);
     if (!working.owns_lock()) return WorkReport{WorkKind::busy, -1, "another thread is in work()", 0};
     const auto start = std::chrono::steady_clock::now();
+    set_working(true);
+    struct Done {
+      OnlineCalibrator* self;
+      ~Done() { self->set_working(false); }
+    } done{this};
     WorkReport report = monitor_step();
     if (report.kind == WorkKind::idle) report = assess_step();
     if (report.kind == WorkKind::idle) report = solve_step();
@@ -261,6 +274,7 @@ class OnlineCalibrator {
     const std::lock_guard<std::mutex> lock(mutex_);
     OnlineStatus status = counters_;
     status.pending = has_work_locked();
+    status.working = working_;
     for (const KeptScene& scene : kept_) status.kept_frames.push_back(scene.signature.frame);
     return status;
   }
@@ -269,21 +283,18 @@ class OnlineCalibrator {
   const CalibrationOptions& options() const noexcept { return options_; }
 
  private:
-  struct Frame {
-    int index = -1;
-    double timestamp = 0;
-    std::vector<PointXYZI> cloud;
-    Image<Rgb8> image;
-    std::optional<Isometry3d> T_world_lidar;
-    std::vector<float> thumbnail;
-  };
-  using FramePtr = std::shared_ptr<const Frame>;
-  /// What push() compares a new frame with: a kept scene's or a pending candidate's pose or thumbnail.
+  /// What push() compares frames by: the pose when given, else the image's thumbnail.
   struct Signature {
     int frame = -1;
     std::optional<Isometry3d> T_world_lidar;
     std::vector<float> thumbnail;
   };
+  struct Frame {
+    Signature signature;
+    std::vector<PointXYZI> cloud;
+    Image<Rgb8> image;
+  };
+  using FramePtr = std::shared_ptr<const Frame>;
   struct KeptScene {
     Signature signature;
     double usefulness = 0;  // sqrt(rho camera * rho LiDAR intensity), Eq. (2)
@@ -315,11 +326,8 @@ class OnlineCalibrator {
     auto frame = std::make_shared<Frame>();
     detail::append_cloud(cloud, std::nullopt, name + ": cloud", frame->cloud);
     if (frame->cloud.empty()) throw InvalidArgument(name + ": the cloud is empty");
-    frame->index = index;
-    frame->timestamp = timestamp;
     frame->image = image;
-    frame->T_world_lidar = pose;
-    if (!pose) frame->thumbnail = detail::image_thumbnail(image, online_.thumbnail_width);
+    frame->signature = Signature{index, pose, pose ? std::vector<float>{} : detail::image_thumbnail(image, online_.thumbnail_width)};
 
     PushReport report;
     report.frame = index;
@@ -328,7 +336,7 @@ class OnlineCalibrator {
       if (counters_.frames != index) throw InvalidArgument(name + ": another push() took this frame's place (push from one thread at a time)");
       ++counters_.frames;
       last_timestamp_ = timestamp;
-      report.reason = novelty_locked(*frame);
+      report.reason = novelty_locked(frame->signature);
       if (report.reason.empty()) {
         report.action = PushAction::candidate;
         report.reason = "queued for ranking";
@@ -339,43 +347,55 @@ class OnlineCalibrator {
         }
         candidates_.push_back(frame);
       }
-      if (monitoring_) latest_ = frame;
+      if (monitoring_ && (!last_monitored_ || likeness(frame->signature, *last_monitored_).empty())) {
+        latest_ = frame;
+        last_monitored_ = frame->signature;
+      }
     }
     pending_.notify_all();
     return report;
   }
 
-  /// Empty when `frame` is new enough to be a candidate, else why not.
-  std::string novelty_locked(const Frame& frame) const {
-    const auto like = [&](const Signature& other) -> std::string {
-      if (frame.T_world_lidar && other.T_world_lidar) {
-        const double travel = (frame.T_world_lidar->translation() - other.T_world_lidar->translation()).norm();
-        const double turn = detail::rotation_angle_deg(frame.T_world_lidar->linear(), other.T_world_lidar->linear());
-        if (travel < online_.min_travel_m && turn < online_.min_turn_deg) {
-          return std::to_string(travel) + " m and " + std::to_string(turn) + " deg from frame " + std::to_string(other.frame);
-        }
-        return {};
-      }
-      if (!frame.thumbnail.empty() && !other.thumbnail.empty()) {
-        const double correlation = detail::thumbnail_correlation(frame.thumbnail, other.thumbnail);
-        if (correlation >= online_.max_image_correlation) {
-          return "the image correlates " + std::to_string(correlation) + " with frame " + std::to_string(other.frame) + "'s";
-        }
+  /// Why `frame` is like `other` (too near by pose, or by image without poses); empty when it is new.
+  std::string likeness(const Signature& frame, const Signature& other) const {
+    if (frame.T_world_lidar && other.T_world_lidar) {
+      const double travel = (frame.T_world_lidar->translation() - other.T_world_lidar->translation()).norm();
+      const double turn = detail::rotation_angle_deg(frame.T_world_lidar->linear(), other.T_world_lidar->linear());
+      if (travel < online_.min_travel_m && turn < online_.min_turn_deg) {
+        return std::to_string(travel) + " m and " + std::to_string(turn) + " deg from frame " + std::to_string(other.frame);
       }
       return {};
-    };
+    }
+    if (!frame.thumbnail.empty() && !other.thumbnail.empty()) {
+      const double correlation = detail::thumbnail_correlation(frame.thumbnail, other.thumbnail);
+      if (correlation >= online_.max_image_correlation) {
+        return "the image correlates " + std::to_string(correlation) + " with frame " + std::to_string(other.frame) + "'s";
+      }
+    }
+    return {};
+  }
+
+  /// Empty when `frame` is new enough to be a candidate, else why not.
+  std::string novelty_locked(const Signature& frame) const {
     for (const KeptScene& scene : kept_) {
-      const std::string reason = like(scene.signature);
+      const std::string reason = likeness(frame, scene.signature);
       if (!reason.empty()) return "like kept scene: " + reason;
     }
+    if (ranking_) {
+      const std::string reason = likeness(frame, *ranking_);
+      if (!reason.empty()) return "like the candidate being ranked: " + reason;
+    }
     for (const FramePtr& candidate : candidates_) {
-      const std::string reason = like(signature_of(*candidate));
+      const std::string reason = likeness(frame, candidate->signature);
       if (!reason.empty()) return "like a pending candidate: " + reason;
     }
     return {};
   }
 
-  static Signature signature_of(const Frame& frame) { return Signature{frame.index, frame.T_world_lidar, frame.thumbnail}; }
+  void set_working(bool working) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    working_ = working;
+  }
 
   bool has_work_locked() const { return latest_ != nullptr || !candidates_.empty() || (changed_ && static_cast<int>(kept_.size()) >= online_.min_scenes); }
 
@@ -389,26 +409,31 @@ class OnlineCalibrator {
     }
     if (!frame || !monitor_) return {};
     const MonitorReport decision = monitor_->push(frame->cloud, frame->image);
-    WorkReport report{WorkKind::monitored, frame->index, std::string(to_string(decision.decision)) + ": " + decision.reason, 0};
+    WorkReport report{WorkKind::monitored, frame->signature.frame, std::string(to_string(decision.decision)) + ": " + decision.reason, 0};
     const bool restart = decision.decision == MonitorDecision::drifted && online_.recalibrate_on_drift;
+    {
+      // The kept state goes first, so that a frame pushed from here on is judged against nothing.
+      const std::lock_guard<std::mutex> lock(mutex_);
+      counters_.monitor = decision;
+      if (restart) {
+        ++counters_.recalibrations;
+        kept_.clear();
+        candidates_.clear();
+        latest_ = nullptr;
+        last_monitored_.reset();
+        monitoring_ = false;
+        changed_ = false;
+        counters_.scenes = 0;
+        result_.status = CalibrationStatus::unreliable;
+        result_.reason = "drift detected at frame " + std::to_string(frame->signature.frame) + " (" + decision.reason +
+                         "): re-calibrating from the next frames; this result predates the drift (its quality report is as it was then)";
+      }
+    }
     if (restart) {
       MountingPrior prior = options_.prior.value_or(MountingPrior{});
       prior.T_camera_lidar = monitor_->extrinsic().template cast<double>();
       start_over(prior);
       report.message += "; the calibration starts over from the next frames";
-    }
-    const std::lock_guard<std::mutex> lock(mutex_);
-    counters_.monitor = decision;
-    if (restart) {
-      ++counters_.recalibrations;
-      kept_.clear();
-      candidates_.clear();
-      latest_ = nullptr;
-      monitoring_ = false;
-      changed_ = false;
-      counters_.scenes = 0;
-      result_.reason = "drift detected at frame " + std::to_string(frame->index) + " (" + decision.reason + "): re-calibrating; this is the previous estimate";
-      result_.status = CalibrationStatus::unreliable;
     }
     return report;
   }
@@ -422,14 +447,24 @@ class OnlineCalibrator {
       if (candidates_.empty()) return {};
       frame = candidates_.front();
       candidates_.pop_front();
+      ranking_ = frame->signature;
     }
-    WorkReport report{WorkKind::assessed, frame->index, {}, 0};
+    WorkReport report{WorkKind::assessed, frame->signature.frame, {}, 0};
     calibrator_->add_scene(frame->cloud, frame->image);
     const std::size_t added = calibrator_->size() - 1;
-    const SceneDiscrimination<Scalar>& d = calibrator_->discriminate_scene(added);
-    const double usefulness = std::sqrt(std::max(0.0, static_cast<double>(d.camera_rgb.rho)) * std::max(0.0, static_cast<double>(d.lidar_intensity.rho)));
+    double usefulness = 0;
+    try {
+      const SceneDiscrimination<Scalar>& d = calibrator_->discriminate_scene(added);
+      usefulness = std::sqrt(std::max(0.0, static_cast<double>(d.camera_rgb.rho)) * std::max(0.0, static_cast<double>(d.lidar_intensity.rho)));
+    } catch (...) {  // a throwing segmenter: the candidate is dropped, the kept scenes stay as they were
+      calibrator_->remove_scene(added);
+      const std::lock_guard<std::mutex> lock(mutex_);
+      ranking_.reset();
+      throw;
+    }
     const std::string density = "feature density " + std::to_string(usefulness);
     std::lock_guard<std::mutex> lock(mutex_);
+    ranking_.reset();
     if (!(usefulness > 0)) {
       calibrator_->remove_scene(added);
       report.message = "not kept: no features (" + density + ")";
@@ -450,7 +485,7 @@ class OnlineCalibrator {
     } else {
       report.message = "kept (" + density + ")";
     }
-    kept_.push_back(KeptScene{signature_of(*frame), usefulness});
+    kept_.push_back(KeptScene{frame->signature, usefulness});
     counters_.scenes = static_cast<int>(kept_.size());
     changed_ = true;
     return report;
@@ -466,17 +501,29 @@ class OnlineCalibrator {
     CalibrationResult<Scalar> result = calibrator_->solve();
     WorkReport report{WorkKind::solved, -1, std::to_string(result.scenes.size()) + " scenes: " + to_string(result.status), 0};
     if (!result.reason.empty()) report.message += " (" + result.reason + ")";
-    if (online_.monitor && result.ok()) {
+    const bool full = static_cast<int>(calibrator_->size()) == online_.max_scenes;
+    if (online_.monitor && full && result.ok() && !watches(result.T_camera_lidar)) {
       MonitorOptions monitor_options = online_.monitor_options;
       monitor_options.lidar_origin = result.prior.lidar_origin;
       monitor_options.pinhole_view = options_.pinhole_view;
+      monitor_options.edges.num_threads = options_.num_threads;
       monitor_ = std::make_unique<MiscalibrationMonitor<Scalar, Camera>>(camera_, result.T_camera_lidar, monitor_options);
+      report.message += "; the monitor watches it";
     }
     const std::lock_guard<std::mutex> lock(mutex_);
     ++counters_.solves;
     monitoring_ = monitor_ != nullptr;
     result_ = std::move(result);
     return report;
+  }
+
+  /// True when the monitor watches an extrinsic within a third of its drift thresholds of T:
+  /// it keeps its window (a new one after every re-solve would seldom fill while scenes are
+  /// replaced).
+  bool watches(const Isometry3<Scalar>& T) const {
+    if (!monitor_) return false;
+    const PoseOffset offset = pose_offset(T, monitor_->extrinsic());
+    return offset.rotation_deg.norm() < online_.monitor_options.drift_rotation_deg / 3 && offset.centre_m.norm() < online_.monitor_options.drift_centre_m / 3;
   }
 
   /// A fresh batch calibrator (no scenes) with `prior`, and no monitor.
@@ -502,6 +549,9 @@ class OnlineCalibrator {
   std::deque<FramePtr> candidates_;
   FramePtr latest_;          // for the monitor
   bool monitoring_ = false;  // work() has a monitor (push() keeps the latest frame for it)
+  std::optional<Signature> last_monitored_;  // the last frame handed to the monitor
+  std::optional<Signature> ranking_;         // the candidate assess_step() is ranking
+  bool working_ = false;
   std::vector<KeptScene> kept_;  // in the calibrator's scene order
   bool changed_ = false;         // kept_ changed since the last solve
   double last_timestamp_ = 0;
