@@ -29,7 +29,13 @@
 #include <utility>
 #include <vector>
 
+#include "cli_numbers.hpp"
+
 namespace {
+
+using lcec_examples::parse_double;
+using lcec_examples::parse_integer;
+using lcec_examples::UsageError;
 
 namespace fs = std::filesystem;
 
@@ -149,11 +155,6 @@ Exit codes: 0 calibrated, 1 input error (unreadable or malformed file, wrong lay
 2 usage error, 3 the calibration ran but failed (status and reason printed).
 )";
 
-/// A bad command line; main prints it with "see --help" and exits with 2.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 /// Python-like half-open slice of the frame list; absent ends stay empty.
 struct FrameSlice {
   std::optional<long long> begin, end;
@@ -185,33 +186,6 @@ struct Args {
   std::string output = "lcec_calibrate_out";
   bool quiet = false, help = false, check = false;
 };
-
-double parse_double(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(value)) throw UsageError(flag + ": '" + text + "' is not a number");
-  return value;
-}
-
-long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
-  std::size_t used = 0;
-  long long value = 0;
-  try {
-    value = std::stoll(text, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw UsageError(flag + ": '" + text + "' is not a whole number");
-  if (value < lo || value > hi) {
-    throw UsageError(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-  return value;
-}
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts;

@@ -42,7 +42,13 @@
 #include <utility>
 #include <vector>
 
+#include "cli_numbers.hpp"
+
 namespace {
+
+using lcec_examples::parse_double;
+using lcec_examples::parse_integer;
+using lcec_examples::UsageError;
 
 using Clock = std::chrono::steady_clock;
 
@@ -81,11 +87,6 @@ Stream:
 Try: lcec-online-stream --sync --bump "1 0.05" --bump-at 20 --loops 3
 )";
 
-/// A bad command line; main prints it with "see --help" and exits with 2.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 struct Args {
   std::string source = "synthetic";  // synthetic, kitti-raw, kitti360
   std::string dir;
@@ -97,31 +98,6 @@ struct Args {
   long long bump_at = 0;
   bool help = false;
 };
-
-double parse_double(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(value)) throw UsageError(flag + ": '" + text + "' is not a number");
-  return value;
-}
-
-long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
-  std::size_t used = 0;
-  long long value = 0;
-  try {
-    value = std::stoll(text, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw UsageError(flag + ": '" + text + "' is not a whole number");
-  if (value < lo || value > hi) throw UsageError(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return value;
-}
 
 Args parse_args(int argc, char** argv) {
   const std::vector<std::string> switches = {"--threaded", "--sync", "--help"};
@@ -252,24 +228,6 @@ Drive kitti_drive(const Args& args) {
   return drive;
 }
 
-/// The bump: p' = Delta p for every cloud from frame K on. The camera still sees R p + t =
-/// T_true p = T_true Delta^-1 p', so the extrinsic of the moved clouds is T_true Delta^-1.
-lcec::Isometry3d make_delta(double angle_deg, double shift_m, std::uint64_t seed) {
-  lcec::Random random(seed);
-  const auto unit = [&random] {
-    for (;;) {
-      const Eigen::Vector3d v(random.normal(), random.normal(), random.normal());
-      if (v.norm() > 1e-9) return Eigen::Vector3d(v.normalized());
-    }
-  };
-  const Eigen::Vector3d axis = unit();
-  const Eigen::Vector3d direction = unit();
-  lcec::Isometry3d delta = lcec::Isometry3d::Identity();
-  delta.linear() = Eigen::AngleAxisd(angle_deg * 3.14159265358979323846 / 180.0, axis).toRotationMatrix();
-  delta.translation() = shift_m * direction;
-  return delta;
-}
-
 std::vector<lcec::PointXYZI> moved(const std::vector<lcec::PointXYZI>& cloud, const lcec::Isometry3d& delta) {
   const Eigen::Matrix3f R = delta.linear().cast<float>();
   const Eigen::Vector3f t = delta.translation().cast<float>();
@@ -337,8 +295,12 @@ int run(const Args& args) {
 
   std::optional<lcec::Isometry3d> delta, bumped_truth;
   if (args.bump) {
-    delta = make_delta(args.bump->first, args.bump->second, args.seed);
-    bumped_truth = drive.truth * delta->inverse();
+    // The knocked extrinsic is the truth turned and moved by exactly DEG and M; the clouds
+    // are moved by Delta = bumped^-1 T_true, p' = Delta p, so that the camera still sees
+    // T_true p = bumped p'.
+    lcec::Random random(args.seed);
+    bumped_truth = lcec::perturbed_pose(drive.truth, args.bump->first, args.bump->second, random);
+    delta = bumped_truth->inverse() * drive.truth;
     const lcec::CalibrationError<double> e = lcec::calibration_error(*bumped_truth, drive.truth);
     out.line(format("bump: from frame %lld on, every cloud is moved by Delta (%.3f deg, %.3f m); the truth becomes T_true Delta^-1, "
                     "e_r %.3f deg / e_t %.4f m from the original",
