@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include "lcec/core/random.hpp"
@@ -324,7 +325,8 @@ TEST_CASE("GraphSegmenter: per-kind scale, channels() and validation") {
 
 TEST_CASE("radix_sort_upper32 orders packed keys exactly like std::sort") {
   lcec::Random rng(5);
-  for (const std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{1000}, std::size_t{50000}}) {
+  std::vector<std::uint64_t> buffer;  // reused from size to size, as the segmenter's workspace is
+  for (const std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{2}, std::size_t{50000}, std::size_t{1000}}) {
     std::vector<std::uint64_t> keys(n);
     for (std::size_t i = 0; i < n; ++i) {
       // Few distinct weights (many ties), random magnitudes, and ids increasing like the
@@ -334,23 +336,36 @@ TEST_CASE("radix_sort_upper32 orders packed keys exactly like std::sort") {
     }
     std::vector<std::uint64_t> expected = keys;
     std::sort(expected.begin(), expected.end());
-    lcec::detail::radix_sort_upper32(keys);
+    lcec::detail::radix_sort_upper32(keys, buffer);
     CAPTURE(n);
     CHECK(keys == expected);
   }
   // All keys in one bin of every pass (identical weights): order kept.
   std::vector<std::uint64_t> same{(std::uint64_t{7} << 32) | 3, (std::uint64_t{7} << 32) | 1};
-  lcec::detail::radix_sort_upper32(same);
+  lcec::detail::radix_sort_upper32(same, buffer);
   CHECK(same[0] == ((std::uint64_t{7} << 32) | 3));
 }
 
+namespace {
+
+/// gaussian_blur into an image of the input's shape.
+Image<float> blurred(const Image<float>& image, double sigma) {
+  std::vector<float> scratch, samples;
+  lcec::detail::gaussian_blur(image, sigma, scratch, samples);
+  Image<float> out(image.width(), image.height(), image.channels());
+  std::copy(samples.begin(), samples.end(), out.data());
+  return out;
+}
+
+}  // namespace
+
 TEST_CASE("gaussian_blur keeps constants, preserves the mean of an impulse and is symmetric") {
   Image<float> constant(9, 7, 2, 0.25f);
-  const Image<float> blurred_constant = lcec::detail::gaussian_blur(constant, 0.8);
+  const Image<float> blurred_constant = blurred(constant, 0.8);
   for (std::size_t i = 0; i < blurred_constant.size(); ++i) CHECK(blurred_constant.data()[i] == doctest::Approx(0.25f).epsilon(1e-6));
   Image<float> impulse(15, 15, 1, 0.0f);
   impulse(7, 7) = 1.0f;
-  const Image<float> spread = lcec::detail::gaussian_blur(impulse, 1.5);
+  const Image<float> spread = blurred(impulse, 1.5);
   double total = 0.0;
   for (std::size_t i = 0; i < spread.size(); ++i) total += spread.data()[i];
   CHECK(total == doctest::Approx(1.0).epsilon(1e-5));
@@ -358,5 +373,28 @@ TEST_CASE("gaussian_blur keeps constants, preserves the mean of an impulse and i
   CHECK(spread(7, 6) == doctest::Approx(spread(7, 8)));
   CHECK(spread(6, 7) == doctest::Approx(spread(7, 6)));
   CHECK(spread(7, 7) > spread(6, 7));
-  CHECK(lcec::detail::gaussian_blur(impulse, 0.0)(7, 7) == 1.0f);
+  CHECK(blurred(impulse, 0.0)(7, 7) == 1.0f);
+}
+
+TEST_CASE("felzenszwalb_labels: the same labels with the thread's buffers reused from other sizes and channel counts") {
+  // The brute-force twin is a first call on a fresh thread: its buffers are empty.
+  lcec::Random rng(9);
+  const auto noise = [&](int w, int h, int ch) {
+    Image<float> image(w, h, ch);
+    for (std::size_t i = 0; i < image.size(); ++i) image.data()[i] = static_cast<float>(rng.uniform(0.0, 1.0));
+    return image;
+  };
+  const Image<float> large = noise(120, 90, 3), small = noise(37, 21, 1), medium = noise(80, 60, 2);
+  std::vector<Image<std::int32_t>> fresh;
+  for (const Image<float>* image : {&large, &small, &medium}) {
+    std::thread([&] { fresh.push_back(lcec::felzenszwalb_labels(*image)); }).join();
+  }
+  // On this thread, in an order that shrinks and regrows every buffer, twice.
+  for (int pass = 0; pass < 2; ++pass) {
+    const Image<std::int32_t> a = lcec::felzenszwalb_labels(large), b = lcec::felzenszwalb_labels(small), c = lcec::felzenszwalb_labels(medium);
+    REQUIRE((a.size() == fresh[0].size() && b.size() == fresh[1].size() && c.size() == fresh[2].size()));
+    CHECK(std::equal(a.data(), a.data() + a.size(), fresh[0].data()));
+    CHECK(std::equal(b.data(), b.data() + b.size(), fresh[1].data()));
+    CHECK(std::equal(c.data(), c.data() + c.size(), fresh[2].data()));
+  }
 }

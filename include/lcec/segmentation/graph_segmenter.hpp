@@ -19,6 +19,10 @@
 ///  - Small components: afterwards, along the same sorted edges, any edge whose endpoints lie
 ///    in different components of which one has fewer than `min_size` pixels joins them.
 ///  - Labels are 0..n-1 in raster order of each component's first pixel.
+///  - Buffers: each thread keeps its scratch buffers (blurred image, edges, sort buffer,
+///    disjoint sets: about 110 bytes a pixel of the largest image it segmented) for its next
+///    call. Fresh ones cost more than the segmentation: on a KITTI image the page faults and
+///    zeroing of ~50 MB were about a third of the time.
 ///  - Non-finite pixels (NaN, inf) are bad input: InvalidArgument naming the pixel. Callers
 ///    that have holes (LiDAR views) fill them with a value (0) before segmenting; a hole
 ///    region then becomes its own large segment and is usually dropped by the area filter.
@@ -63,9 +67,14 @@ struct FelzenszwalbOptions {
 
 namespace detail {
 
-/// Separable Gaussian blur of every channel, borders replicated. sigma <= 0 returns a copy.
-inline Image<float> gaussian_blur(const Image<float>& image, double sigma) {
-  if (!(sigma > 0.0)) return image;
+/// Separable Gaussian blur of every channel into `out` (the image's samples, row-major),
+/// borders replicated, `tmp` its scratch; sigma <= 0 copies.
+inline void gaussian_blur(const Image<float>& image, double sigma, std::vector<float>& tmp, std::vector<float>& out) {
+  out.resize(image.size());
+  if (!(sigma > 0.0)) {
+    std::copy(image.data(), image.data() + image.size(), out.begin());
+    return;
+  }
   const int radius = static_cast<int>(std::ceil(4.0 * sigma));
   std::vector<float> kernel(static_cast<std::size_t>(2 * radius + 1));
   double total = 0.0;
@@ -77,11 +86,12 @@ inline Image<float> gaussian_blur(const Image<float>& image, double sigma) {
   for (float& v : kernel) v = static_cast<float>(v / total);
 
   const int w = image.width(), h = image.height(), ch = image.channels();
-  Image<float> tmp(w, h, ch), out(w, h, ch);
+  const std::size_t row_len = static_cast<std::size_t>(w) * static_cast<std::size_t>(ch);
+  tmp.resize(image.size());
   // Horizontal pass.
   for (int y = 0; y < h; ++y) {
     const float* src = image.row(y);
-    float* dst = tmp.row(y);
+    float* dst = tmp.data() + static_cast<std::size_t>(y) * row_len;
     for (int x = 0; x < w; ++x) {
       for (int c = 0; c < ch; ++c) {
         float acc = 0.0f;
@@ -94,25 +104,31 @@ inline Image<float> gaussian_blur(const Image<float>& image, double sigma) {
     }
   }
   // Vertical pass, row by row so memory is read contiguously.
-  const std::size_t row_len = static_cast<std::size_t>(w) * static_cast<std::size_t>(ch);
   for (int y = 0; y < h; ++y) {
-    float* dst = out.row(y);
+    float* dst = out.data() + static_cast<std::size_t>(y) * row_len;
     std::fill(dst, dst + row_len, 0.0f);
     for (int i = -radius; i <= radius; ++i) {
       const float kv = kernel[static_cast<std::size_t>(i + radius)];
-      const float* src = tmp.row(std::clamp(y + i, 0, h - 1));
+      const float* src = tmp.data() + static_cast<std::size_t>(std::clamp(y + i, 0, h - 1)) * row_len;
       for (std::size_t j = 0; j < row_len; ++j) dst[j] += kv * src[j];
     }
   }
-  return out;
 }
 
 /// Disjoint sets with union by rank, path halving, component sizes and the merge threshold
 /// Int(C) + k/|C| of each root. One 16-byte node per pixel, so a find touches one cache line
-/// per step.
+/// per step; the nodes live in the caller's storage.
 class DisjointSets {
  public:
-  DisjointSets(std::size_t n, float k) : nodes_(n) {
+  struct Node {
+    std::int32_t parent;
+    std::int32_t size;
+    float threshold;
+    std::int32_t rank;
+  };
+
+  DisjointSets(std::vector<Node>& storage, std::size_t n, float k) : nodes_(storage) {
+    nodes_.resize(n);
     for (std::size_t i = 0; i < n; ++i) nodes_[i] = Node{static_cast<std::int32_t>(i), 1, k, 0};
   }
 
@@ -139,22 +155,16 @@ class DisjointSets {
   void set_threshold(std::int32_t root, float t) noexcept { node(root).threshold = t; }
 
  private:
-  struct Node {
-    std::int32_t parent;
-    std::int32_t size;
-    float threshold;
-    std::int32_t rank;
-  };
   Node& node(std::int32_t i) noexcept { return nodes_[static_cast<std::size_t>(i)]; }
-  std::vector<Node> nodes_;
+  std::vector<Node>& nodes_;
 };
 
 /// Stable LSD radix sort of packed keys (float weight bits << 32 | edge id) on the upper
-/// 32 bits; passes whose digit is the same for every key are skipped.
-inline void radix_sort_upper32(std::vector<std::uint64_t>& keys) {
+/// 32 bits, `buffer` its scratch; passes whose digit is the same for every key are skipped.
+inline void radix_sort_upper32(std::vector<std::uint64_t>& keys, std::vector<std::uint64_t>& buffer) {
   constexpr int kBits = 11;
   constexpr std::size_t kBins = std::size_t{1} << kBits;
-  std::vector<std::uint64_t> buffer(keys.size());
+  buffer.resize(keys.size());
   std::vector<std::size_t> count(kBins);
   for (int shift = 32; shift < 64; shift += kBits) {
     std::fill(count.begin(), count.end(), std::size_t{0});
@@ -169,6 +179,19 @@ inline void radix_sort_upper32(std::vector<std::uint64_t>& keys) {
     for (const std::uint64_t key : keys) buffer[count[(key >> shift) & (kBins - 1)]++] = key;
     keys.swap(buffer);
   }
+}
+
+/// felzenszwalb_labels' scratch, one per thread (see "Buffers" above).
+struct FelzenszwalbWorkspace {
+  std::vector<float> blur_scratch, smooth;
+  std::vector<std::uint64_t> keys, sort_buffer;
+  std::vector<DisjointSets::Node> nodes;
+  std::vector<std::int32_t> label_of_root;
+};
+
+inline FelzenszwalbWorkspace& felzenszwalb_workspace() {
+  thread_local FelzenszwalbWorkspace workspace;
+  return workspace;
 }
 
 }  // namespace detail
@@ -195,8 +218,9 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
     }
   }
 
-  const Image<float> smooth = detail::gaussian_blur(image, options.sigma);
-  const float* data = smooth.data();
+  detail::FelzenszwalbWorkspace& workspace = detail::felzenszwalb_workspace();
+  detail::gaussian_blur(image, options.sigma, workspace.blur_scratch, workspace.smooth);
+  const float* data = workspace.smooth.data();
   const auto uch = static_cast<std::size_t>(ch);
   auto weight = [&](std::size_t p, std::size_t q) {
     float d2 = 0.0f;
@@ -208,7 +232,8 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   };
 
   // Build the edges as packed keys (weight bits << 32 | edge id).
-  std::vector<std::uint64_t> keys;
+  std::vector<std::uint64_t>& keys = workspace.keys;
+  keys.clear();
   keys.reserve(4 * n);
   auto push = [&](std::size_t p, std::size_t q, std::uint32_t dir) {
     const std::uint64_t id = static_cast<std::uint64_t>(p) * 4u + dir;
@@ -224,7 +249,7 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
       if (x + 1 < w && y > 0) push(p, p - uw + 1, 3);
     }
   }
-  detail::radix_sort_upper32(keys);
+  detail::radix_sort_upper32(keys, workspace.sort_buffer);
 
   const std::array<std::ptrdiff_t, 4> step{1, static_cast<std::ptrdiff_t>(w), static_cast<std::ptrdiff_t>(w) + 1,
                                            1 - static_cast<std::ptrdiff_t>(w)};
@@ -235,7 +260,7 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   };
 
   const auto k = static_cast<float>(options.scale);
-  detail::DisjointSets sets(n, k);
+  detail::DisjointSets sets(workspace.nodes, n, k);
   for (const std::uint64_t key : keys) {
     const auto [p, q] = endpoints(key);
     const std::int32_t a = sets.find(p), b = sets.find(q);
@@ -255,7 +280,8 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   }
 
   Image<std::int32_t> labels(w, h, 1, -1);
-  std::vector<std::int32_t> label_of_root(n, -1);
+  std::vector<std::int32_t>& label_of_root = workspace.label_of_root;
+  label_of_root.assign(n, -1);
   std::int32_t next = 0;
   for (std::size_t p = 0; p < n; ++p) {
     const auto root = static_cast<std::size_t>(sets.find(static_cast<std::int32_t>(p)));
