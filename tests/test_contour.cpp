@@ -266,6 +266,75 @@ TEST_CASE("outer_contour on random blobs keeps the chain property") {
   }
 }
 
+/// Brute-force twin of detail::largest_component_padded: a pixel flood fill (8-connected)
+/// in row-major seed order, the largest component winning, earlier ones on ties.
+std::vector<std::uint8_t> flood_fill_largest_padded(const Mask& mask) {
+  const int w = mask.box.width, h = mask.box.height;
+  std::vector<int> label(static_cast<std::size_t>(w * h), -1);
+  int best = -1, next = 0;
+  std::size_t best_size = 0;
+  for (int seed = 0; seed < w * h; ++seed) {
+    if (!mask.bits[static_cast<std::size_t>(seed)] || label[static_cast<std::size_t>(seed)] >= 0) continue;
+    const int current = next++;
+    std::vector<int> stack{seed};
+    label[static_cast<std::size_t>(seed)] = current;
+    std::size_t size = 0;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      ++size;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = i % w + dx, y = i / w + dy;
+          if (x < 0 || y < 0 || x >= w || y >= h) continue;
+          const auto j = static_cast<std::size_t>(y * w + x);
+          if (mask.bits[j] && label[j] < 0) {
+            label[j] = current;
+            stack.push_back(y * w + x);
+          }
+        }
+      }
+    }
+    if (size > best_size) {
+      best_size = size;
+      best = current;
+    }
+  }
+  std::vector<std::uint8_t> grid(static_cast<std::size_t>((w + 2) * (h + 2)), 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (label[static_cast<std::size_t>(y * w + x)] == best) grid[static_cast<std::size_t>((y + 1) * (w + 2) + x + 1)] = 1;
+    }
+  }
+  return grid;
+}
+
+TEST_CASE("the run-labelled largest component equals a pixel flood fill's") {
+  // Sparse random pixels give many components and many ties; dense ones few, large, ragged.
+  std::uint32_t state = 777u;
+  const auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return state >> 8;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    CAPTURE(trial);
+    const int w = 1 + static_cast<int>(next() % 40), h = 1 + static_cast<int>(next() % 40);
+    const std::uint32_t density = 10 + next() % 80;
+    std::vector<std::uint8_t> bits(static_cast<std::size_t>(w * h));
+    for (auto& b : bits) b = (next() % 100) < density ? 1 : 0;
+    Mask m;
+    m.box = lcec::BoxI{static_cast<int>(next() % 50), static_cast<int>(next() % 50), w, h};
+    m.bits = bits;
+    for (const auto b : bits) m.area += b;
+    std::vector<std::uint8_t> grid;
+    int grid_width = 0;
+    const bool found = lcec::detail::largest_component_padded(m, grid, grid_width);
+    CHECK(found == (m.area > 0));
+    CHECK(grid_width == w + 2);
+    if (found) CHECK(grid == flood_fill_largest_padded(m));
+  }
+}
+
 TEST_CASE("perimeter of float and double chains") {
   const std::vector<Eigen::Vector2f> tri{{0.f, 0.f}, {3.f, 0.f}, {3.f, 4.f}};
   CHECK(lcec::perimeter(tri) == doctest::Approx(12.0));

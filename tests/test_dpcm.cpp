@@ -123,6 +123,21 @@ TEST_CASE("DPCM at the true view: the textural pathway finds correct corresponde
 }
 
 TEST_CASE("DPCM with a depth estimator: the spatial pathway runs after the textural one") {
+  // At full size the virtual masks' corners sit within 2 px of the camera's; at the default
+  // half size (GraphSegmenterOptions::lidar_downsample) their sides move in 2-px steps.
+  int lidar_downsample = 0;
+  double within_2px_share = 0;
+  SUBCASE("LiDAR views at full size") {
+    lidar_downsample = 1;
+    within_2px_share = 0.9;
+  }
+  SUBCASE("LiDAR views at the default half size") {
+    lidar_downsample = lcec::GraphSegmenterOptions{}.lidar_downsample;
+    within_2px_share = 0.8;
+  }
+  CAPTURE(lidar_downsample);
+  lcec::GraphSegmenter segmenter;
+  segmenter.options.lidar_downsample = lidar_downsample;
   const CameraRender& render = camera_render();
   int estimator_calls = 0;
   const auto estimator = [&](const lcec::Image<lcec::Rgb8>& rgb) {
@@ -131,7 +146,7 @@ TEST_CASE("DPCM with a depth estimator: the spatial pathway runs after the textu
     return render.depth;  // the true camera-frame depth, metres
   };
   const auto result =
-      lcec::dual_path_matching(lidar_cloud(), render.image, kCamera, {true_pose()}, {true_pose()}, lcec::GraphSegmenter{}, estimator);
+      lcec::dual_path_matching(lidar_cloud(), render.image, kCamera, {true_pose()}, {true_pose()}, segmenter, estimator);
   CHECK(estimator_calls == 1);
   CHECK(result.spatial_pathway);
   CHECK(result.note.empty());
@@ -148,17 +163,20 @@ TEST_CASE("DPCM with a depth estimator: the spatial pathway runs after the textu
                       << " virtual / " << result.views[1].camera_masks << " camera masks, " << result.views[1].mask_pairs.size()
                       << " pairs");
   // The textural pathway is unchanged by the depth estimator.
-  CHECK(textural == static_cast<int>(textural_result().correspondences.size()));
-  int alone = 0;
-  CHECK(textural_correct == correct_count(textural_result().correspondences, lcec::Pathway::textural, &alone));
+  if (lidar_downsample == lcec::GraphSegmenterOptions{}.lidar_downsample) {
+    CHECK(textural == static_cast<int>(textural_result().correspondences.size()));
+    int alone = 0;
+    CHECK(textural_correct == correct_count(textural_result().correspondences, lcec::Pathway::textural, &alone));
+  }
   CHECK(result.views[0].correspondences == textural);
   CHECK(result.views[1].correspondences == spatial);
   // Measured (dpcm.hpp defaults of 2026-12-14 21:34): 74 spatial correspondences, 70 within
-  // 2 px, all 74 within 5 px. (This ground-less scene still gets a "ground" from
+  // 2 px, all 74 within 5 px; at half size (2026-12-24) 50, 42 within 2 px, all within 5 px,
+  // the pose below 0.04 deg / 0.007 m. (This ground-less scene still gets a "ground" from
   // fit_ground_plane — an 8 deg-tilted plane through the rectangles and the background, 15.9k
   // inliers — so the depth view lacks a 0.3 m band across each; it costs little here.)
   CHECK(spatial >= 12);
-  CHECK(spatial_correct >= 0.9 * spatial);
+  CHECK(spatial_correct >= within_2px_share * spatial);
   CHECK(spatial_near >= 0.95 * spatial);
   for (const auto& c : result.correspondences) {
     CHECK(c.view == (c.pathway == lcec::Pathway::textural ? 0 : 1));

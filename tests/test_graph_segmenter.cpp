@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <set>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "lcec/core/random.hpp"
@@ -320,6 +322,8 @@ TEST_CASE("GraphSegmenter: per-kind scale, channels() and validation") {
   CHECK(contains(error_for([](GraphSegmenterOptions& o) { o.min_area = -1; }), "min_area"));
   CHECK(contains(error_for([](GraphSegmenterOptions& o) { o.max_area_fraction = 0.0; }), "max_area_fraction"));
   CHECK(contains(error_for([](GraphSegmenterOptions& o) { o.max_area_fraction = 1.5; }), "max_area_fraction"));
+  CHECK(contains(error_for([](GraphSegmenterOptions& o) { o.lidar_downsample = 0; }), "lidar_downsample"));
+  CHECK(contains(error_for([](GraphSegmenterOptions& o) { o.lidar_downsample = 9; }), "lidar_downsample"));
   CHECK(contains(message_of<InvalidArgument>([&] { segmenter(Image<float>{}, ImageKind::camera_rgb); }), "empty"));
 }
 
@@ -396,5 +400,111 @@ TEST_CASE("felzenszwalb_labels: the same labels with the thread's buffers reused
     CHECK(std::equal(a.data(), a.data() + a.size(), fresh[0].data()));
     CHECK(std::equal(b.data(), b.data() + b.size(), fresh[1].data()));
     CHECK(std::equal(c.data(), c.data() + c.size(), fresh[2].data()));
+  }
+}
+
+TEST_CASE("box_downsample averages each block, partial blocks over the pixels they have; block_upsample inverts the blocks") {
+  lcec::Random rng(5);
+  for (const int factor : {2, 3}) {
+    for (const auto& [w, h] : std::vector<std::pair<int, int>>{{7, 5}, {8, 6}, {1, 1}, {5, 1}}) {
+      CAPTURE(factor);
+      CAPTURE(w);
+      CAPTURE(h);
+      Image<float> image(w, h, 2);
+      for (std::size_t i = 0; i < image.size(); ++i) image.data()[i] = static_cast<float>(rng.uniform());
+      const Image<float> small = lcec::detail::box_downsample(image, factor);
+      REQUIRE(small.width() == (w + factor - 1) / factor);
+      REQUIRE(small.height() == (h + factor - 1) / factor);
+      for (int y = 0; y < small.height(); ++y) {
+        for (int x = 0; x < small.width(); ++x) {
+          for (int c = 0; c < 2; ++c) {
+            double sum = 0;
+            int count = 0;
+            for (int yy = y * factor; yy < std::min(h, (y + 1) * factor); ++yy) {
+              for (int xx = x * factor; xx < std::min(w, (x + 1) * factor); ++xx, ++count) sum += image(xx, yy, c);
+            }
+            CHECK(small(x, y, c) == doctest::Approx(sum / count).epsilon(1e-6));
+          }
+        }
+      }
+      Image<std::int32_t> labels(small.width(), small.height(), 1);
+      for (std::size_t i = 0; i < labels.size(); ++i) labels.data()[i] = static_cast<std::int32_t>(i);
+      const Image<std::int32_t> full = lcec::detail::block_upsample(labels, factor, w, h);
+      REQUIRE(full.width() == w);
+      REQUIRE(full.height() == h);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) CHECK(full(x, y) == labels(x / factor, y / factor));
+      }
+    }
+  }
+}
+
+TEST_CASE("GraphSegmenter: LiDAR views at lidar_downsample keep the full-size masks of blocky regions; camera images ignore it") {
+  // A 2-channel view with four rectangles (40-80 px a side) whose sides fall on and off the
+  // 2- and 3-pixel blocks, plus noise: every full-size mask has a reduced-size twin whose
+  // sides lie within one block of its own (plus the 1-px ring the full-size blur adds), so
+  // IoU >= 0.8, and the masks come back in full-size coordinates.
+  lcec::Random rng(11);
+  Image<float> view(240, 120, 2);
+  const int rects[4][4] = {{10, 10, 61, 50}, {80, 15, 143, 70}, {150, 60, 231, 111}, {20, 70, 100, 113}};
+  for (int y = 0; y < view.height(); ++y) {
+    for (int x = 0; x < view.width(); ++x) {
+      float intensity = 0.2f, inverse_depth = 0.1f;
+      for (int r = 0; r < 4; ++r) {
+        if (x >= rects[r][0] && x < rects[r][2] && y >= rects[r][1] && y < rects[r][3]) {
+          intensity = 0.3f + 0.15f * static_cast<float>(r);
+          inverse_depth = 0.8f - 0.15f * static_cast<float>(r);
+        }
+      }
+      view(x, y, 0) = intensity + static_cast<float>(0.02 * rng.normal());
+      view(x, y, 1) = inverse_depth + static_cast<float>(0.01 * rng.normal());
+    }
+  }
+  GraphSegmenter full_size;
+  full_size.options.lidar_downsample = 1;
+  const std::vector<lcec::Mask> reference = full_size(view, ImageKind::lidar_depth);
+  REQUIRE(reference.size() >= 4);
+  const auto iou = [&](const lcec::Mask& a, const lcec::Mask& b) {
+    int inter = 0;
+    for (int y = a.box.y; y < a.box.y + a.box.height; ++y) {
+      for (int x = a.box.x; x < a.box.x + a.box.width; ++x) inter += a.contains(x, y) && b.contains(x, y) ? 1 : 0;
+    }
+    return static_cast<double>(inter) / static_cast<double>(a.area + b.area - inter);
+  };
+  for (const int factor : {2, 3}) {
+    CAPTURE(factor);
+    GraphSegmenter reduced;
+    reduced.options.lidar_downsample = factor;
+    const std::vector<lcec::Mask> masks = reduced(view, ImageKind::lidar_intensity);
+    for (const lcec::Mask& m : masks) {
+      m.validate("reduced mask");
+      CHECK(m.box.x + m.box.width <= view.width());
+      CHECK(m.box.y + m.box.height <= view.height());
+    }
+    for (const lcec::Mask& r : reference) {
+      double best = 0;
+      const lcec::Mask* twin = nullptr;
+      for (const lcec::Mask& m : masks) {
+        if (iou(r, m) > best) {
+          best = iou(r, m);
+          twin = &m;
+        }
+      }
+      REQUIRE(twin != nullptr);
+      CHECK(best >= 0.8);
+      CHECK(std::abs(twin->box.x - r.box.x) <= factor + 1);
+      CHECK(std::abs(twin->box.y - r.box.y) <= factor + 1);
+      CHECK(std::abs((twin->box.x + twin->box.width) - (r.box.x + r.box.width)) <= factor + 1);
+      CHECK(std::abs((twin->box.y + twin->box.height) - (r.box.y + r.box.height)) <= factor + 1);
+    }
+    // The camera image of the same content is segmented at full size whatever the factor.
+    Image<float> grey(view.width(), view.height(), 1);
+    for (int y = 0; y < view.height(); ++y) {
+      for (int x = 0; x < view.width(); ++x) grey(x, y) = view(x, y, 0);
+    }
+    const std::vector<lcec::Mask> camera = reduced(grey, ImageKind::camera_depth);
+    const std::vector<lcec::Mask> camera_full = full_size(grey, ImageKind::camera_depth);
+    REQUIRE(camera.size() == camera_full.size());
+    for (std::size_t i = 0; i < camera.size(); ++i) CHECK(camera[i].bits == camera_full[i].bits);
   }
 }

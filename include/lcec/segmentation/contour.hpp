@@ -17,6 +17,7 @@
 ///    the 2n - 2 points "there and back".
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -36,50 +37,69 @@ inline constexpr int kContourDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 /// Largest 8-connected component of the mask's bits, as a (width + 2) x (height + 2) grid
 /// with a one-pixel background frame (so the tracer never leaves the grid). Ties go to the
 /// component whose first pixel in row-major order comes first. Returns false for an empty
-/// mask.
+/// mask. Labels runs of set bits, not pixels: a run joins the runs of the row above that it
+/// touches (8-connected: their x ranges overlap when widened by one), and a component's root
+/// is its first run. The union-find then sees a few runs per row instead of every pixel.
 inline bool largest_component_padded(const Mask& mask, std::vector<std::uint8_t>& grid, int& grid_width) {
   const int w = mask.box.width, h = mask.box.height;
   grid_width = w + 2;
   if (w <= 0 || h <= 0) return false;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   if (mask.bits.size() != n) mask.validate("outer_contour: mask");  // throws with a clear message
-  std::vector<std::int32_t> label(n, -1);
-  std::vector<std::size_t> stack;
-  std::int32_t best_label = -1, next_label = 0;
-  std::size_t best_size = 0;
-  for (std::size_t seed = 0; seed < n; ++seed) {
-    if (!mask.bits[seed] || label[seed] >= 0) continue;
-    const std::int32_t current = next_label++;
-    std::size_t size = 0;
-    label[seed] = current;
-    stack.assign(1, seed);
-    while (!stack.empty()) {
-      const std::size_t i = stack.back();
-      stack.pop_back();
-      ++size;
-      const int x = static_cast<int>(i % static_cast<std::size_t>(w)), y = static_cast<int>(i / static_cast<std::size_t>(w));
-      for (int d = 0; d < 8; ++d) {
-        const int nx = x + kContourDx[d], ny = y + kContourDy[d];
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const std::size_t j = static_cast<std::size_t>(ny) * static_cast<std::size_t>(w) + static_cast<std::size_t>(nx);
-        if (!mask.bits[j] || label[j] >= 0) continue;
-        label[j] = current;
-        stack.push_back(j);
-      }
+  struct Run {
+    int y, x0, x1;
+  };
+  std::vector<Run> runs;
+  std::vector<std::size_t> parent;
+  const auto find = [&](std::size_t r) {
+    while (parent[r] != r) {
+      parent[r] = parent[parent[r]];
+      r = parent[r];
     }
-    if (size > best_size) {  // strict: earlier components win ties
-      best_size = size;
-      best_label = current;
-    }
-  }
-  if (best_label < 0) return false;
-  grid.assign(static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2), 0);
+    return r;
+  };
+  std::size_t above_begin = 0, above_end = 0;  // the previous row's runs
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (label[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] == best_label) {
-        grid[static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(w + 2) + static_cast<std::size_t>(x + 1)] = 1;
+    const std::uint8_t* row = mask.bits.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    const std::size_t row_begin = runs.size();
+    std::size_t above = above_begin;
+    for (int x = 0; x < w;) {
+      if (row[x] == 0) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < w && row[x] != 0) ++x;
+      const std::size_t r = runs.size();
+      runs.push_back(Run{y, x0, x - 1});
+      parent.push_back(r);
+      while (above < above_end && runs[above].x1 < x0 - 1) ++above;
+      for (std::size_t a = above; a < above_end && runs[a].x0 <= x; ++a) {
+        const std::size_t root_a = find(a), root_r = find(r);
+        // The smaller index becomes the root, so a root is its component's first run.
+        if (root_a != root_r) parent[std::max(root_a, root_r)] = std::min(root_a, root_r);
       }
     }
+    above_begin = row_begin;
+    above_end = runs.size();
+  }
+  if (runs.empty()) return false;
+  // Links and halving only ever point a run at a smaller index, so in index order each run's
+  // parent is already its root's run and one step flattens it.
+  std::vector<std::size_t> size(runs.size(), 0);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    parent[r] = parent[parent[r]];
+    size[parent[r]] += static_cast<std::size_t>(runs[r].x1 - runs[r].x0 + 1);
+  }
+  std::size_t best = 0;
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    if (size[r] > size[best]) best = r;  // strict: earlier components win ties
+  }
+  grid.assign(static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2), 0);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    if (parent[r] != best) continue;
+    std::uint8_t* cells = grid.data() + static_cast<std::size_t>(runs[r].y + 1) * static_cast<std::size_t>(w + 2);
+    std::fill(cells + runs[r].x0 + 1, cells + runs[r].x1 + 2, std::uint8_t{1});
   }
   return true;
 }

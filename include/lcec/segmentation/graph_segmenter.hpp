@@ -291,6 +291,48 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   return labels;
 }
 
+namespace detail {
+
+/// The `factor` x `factor` box average of every channel; the blocks of the last row and
+/// column average the pixels they have.
+inline Image<float> box_downsample(const Image<float>& image, int factor) {
+  const int w = image.width(), h = image.height(), ch = image.channels();
+  const int sw = (w + factor - 1) / factor, sh = (h + factor - 1) / factor;
+  Image<float> small(sw, sh, ch, 0.0f);
+  const auto uch = static_cast<std::size_t>(ch);
+  for (int y = 0; y < h; ++y) {
+    const float* src = image.row(y);
+    float* dst = small.row(y / factor);
+    for (int x = 0; x < w; ++x) {
+      for (std::size_t c = 0; c < uch; ++c) dst[static_cast<std::size_t>(x / factor) * uch + c] += src[static_cast<std::size_t>(x) * uch + c];
+    }
+  }
+  for (int y = 0; y < sh; ++y) {
+    const int rows = std::min(factor, h - y * factor);
+    float* dst = small.row(y);
+    for (int x = 0; x < sw; ++x) {
+      const float inverse_count = 1.0f / static_cast<float>(rows * std::min(factor, w - x * factor));
+      for (std::size_t c = 0; c < uch; ++c) dst[static_cast<std::size_t>(x) * uch + c] *= inverse_count;
+    }
+  }
+  return small;
+}
+
+/// Labels of a `width` x `height` image whose pixel (x, y) takes the label of (x / factor,
+/// y / factor) in `small` (the inverse of box_downsample's blocks). Raster order of first
+/// appearance is kept, so the labels stay 0..n-1 in that order.
+inline Image<std::int32_t> block_upsample(const Image<std::int32_t>& small, int factor, int width, int height) {
+  Image<std::int32_t> labels(width, height, 1);
+  for (int y = 0; y < height; ++y) {
+    const std::int32_t* src = small.row(y / factor);
+    std::int32_t* dst = labels.row(y);
+    for (int x = 0; x < width; ++x) dst[x] = src[x / factor];
+  }
+  return labels;
+}
+
+}  // namespace detail
+
 /// Options of GraphSegmenter: a Felzenszwalb scale per image kind (ARCHITECTURE.md "Measured choices": ~300 on RGB,
 /// ~200 on LiDAR [LIP, inverse depth]), shared sigma and min_size, and the mask area filter.
 struct GraphSegmenterOptions {
@@ -301,6 +343,14 @@ struct GraphSegmenterOptions {
   int min_size = 150;                ///< components below this many pixels are merged
   int min_area = 300;                ///< masks with fewer pixels are dropped
   double max_area_fraction = 0.25;   ///< masks covering more than this fraction of the image are dropped
+  /// LiDAR views (ImageKind::lidar_intensity / lidar_depth) are segmented at 1/n of their size
+  /// per axis (box-averaged, with k and min_size divided by n^2 and sigma by n, so a region
+  /// merges as it would at full size) and the labels brought back to full size; 1 = full size.
+  /// A view's detail is its scan: on KITTI's 64 beams about one line per 5 px rows, so at n = 2
+  /// the masks keep their shapes at a quarter of the cost (ARCHITECTURE.md "Measured choices").
+  /// Camera images are always segmented at full size: their corners are the 2D side of the
+  /// correspondences.
+  int lidar_downsample = 2;
 
   /// Throws InvalidArgument naming the bad field.
   void validate() const {
@@ -320,6 +370,14 @@ struct GraphSegmenterOptions {
     if (!(max_area_fraction > 0.0 && max_area_fraction <= 1.0)) {
       throw InvalidArgument("GraphSegmenterOptions::max_area_fraction must be in (0, 1], got " + std::to_string(max_area_fraction));
     }
+    if (lidar_downsample < 1 || lidar_downsample > 8) {
+      throw InvalidArgument("GraphSegmenterOptions::lidar_downsample must be in [1, 8], got " + std::to_string(lidar_downsample));
+    }
+  }
+
+  /// The factor images of `kind` are segmented at (lidar_downsample for LiDAR views, else 1).
+  int downsample(ImageKind kind) const noexcept {
+    return kind == ImageKind::lidar_intensity || kind == ImageKind::lidar_depth ? lidar_downsample : 1;
   }
 
   /// The Felzenszwalb options used for images of `kind`.
@@ -345,7 +403,19 @@ struct GraphSegmenter {
   std::vector<Mask> operator()(const Image<float>& image, ImageKind kind) const {
     options.validate();
     if (image.empty()) throw InvalidArgument("GraphSegmenter: image is empty");
-    const Image<std::int32_t> labels = felzenszwalb_labels(image, options.felzenszwalb(kind));
+    const int factor = options.downsample(kind);
+    FelzenszwalbOptions felzenszwalb = options.felzenszwalb(kind);
+    Image<std::int32_t> labels;
+    if (factor == 1) {
+      labels = felzenszwalb_labels(image, felzenszwalb);
+    } else {
+      const double area = static_cast<double>(factor) * static_cast<double>(factor);
+      felzenszwalb.scale /= area;
+      felzenszwalb.sigma /= factor;
+      felzenszwalb.min_size = static_cast<int>(std::lround(felzenszwalb.min_size / area));
+      labels = detail::block_upsample(felzenszwalb_labels(detail::box_downsample(image, factor), felzenszwalb), factor, image.width(),
+                                      image.height());
+    }
     std::vector<Mask> masks = masks_from_labels(labels);
     const double max_area = options.max_area_fraction * static_cast<double>(image.width()) * static_cast<double>(image.height());
     masks.erase(std::remove_if(masks.begin(), masks.end(),
