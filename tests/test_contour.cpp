@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "lcec/core/random.hpp"
 #include "lcec/segmentation/contour.hpp"
 #include "lcec/segmentation/mask.hpp"
 #include "test_helpers.hpp"
@@ -311,19 +312,15 @@ std::vector<std::uint8_t> flood_fill_largest_padded(const Mask& mask) {
 
 TEST_CASE("the run-labelled largest component equals a pixel flood fill's") {
   // Sparse random pixels give many components and many ties; dense ones few, large, ragged.
-  std::uint32_t state = 777u;
-  const auto next = [&] {
-    state = state * 1664525u + 1013904223u;
-    return state >> 8;
-  };
+  lcec::Random random(777);
   for (int trial = 0; trial < 200; ++trial) {
     CAPTURE(trial);
-    const int w = 1 + static_cast<int>(next() % 40), h = 1 + static_cast<int>(next() % 40);
-    const std::uint32_t density = 10 + next() % 80;
+    const int w = 1 + static_cast<int>(random.below(40)), h = 1 + static_cast<int>(random.below(40));
+    const std::uint32_t density = 10 + random.below(80);
     std::vector<std::uint8_t> bits(static_cast<std::size_t>(w * h));
-    for (auto& b : bits) b = (next() % 100) < density ? 1 : 0;
+    for (auto& b : bits) b = random.below(100) < density ? 1 : 0;
     Mask m;
-    m.box = lcec::BoxI{static_cast<int>(next() % 50), static_cast<int>(next() % 50), w, h};
+    m.box = lcec::BoxI{static_cast<int>(random.below(50)), static_cast<int>(random.below(50)), w, h};
     m.bits = bits;
     for (const auto b : bits) m.area += b;
     std::vector<std::uint8_t> grid;
