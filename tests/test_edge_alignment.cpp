@@ -13,6 +13,7 @@
 #include "lcec/core/image.hpp"
 #include "lcec/core/metrics.hpp"
 #include "lcec/core/point_traits.hpp"
+#include "lcec/core/random.hpp"
 #include "lcec/core/se3.hpp"
 #include "lcec/pose/gauss_newton.hpp"
 #include "lcec/projection/layout.hpp"
@@ -446,6 +447,88 @@ TEST_CASE("distance_cap_px: capped distance fields give exactly the exact fields
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { capped.validate(); }), "largest tau (20.0"));
   capped.distance_cap_px = 24.0;
   CHECK_NOTHROW(capped.validate());
+}
+
+namespace {
+
+/// The cost of one pose at one tau point by point, as the file comment of edge_alignment.hpp
+/// states it: the reference the frame-major batches must equal to the last bit.
+double reference_edge_cost(const Frames& frames, const lcec::Isometry3d& T, int level, double tau, int power, const lcec::detail::PointSubsets* subsets) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const bool all = subsets == nullptr || (*subsets)[f].empty();
+    const std::size_t count = all ? frames[f].size() : (*subsets)[f].size();
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::size_t i = all ? j : static_cast<std::size_t>((*subsets)[f][j]);
+      const int bin = frames[f].bins[i];
+      Eigen::Vector2d uv;
+      double d = 0;
+      const Eigen::Vector3d p = T.linear() * frames[f].lidar.points_lidar[i] + T.translation();
+      if (camera().project(p, uv) && frames[f].image.fields[static_cast<std::size_t>(level)][static_cast<std::size_t>(bin)].sample(uv.x(), uv.y(), d)) {
+        d = std::min(d, tau);
+        sum += power == 2 ? d * d : d;
+      } else {
+        sum += frames[f].image.neutral(level, bin, tau, power);
+      }
+      ++n;
+    }
+  }
+  return sum / static_cast<double>(n);
+}
+
+}  // namespace
+
+TEST_CASE("edge_costs and grid_costs: every pose and tau of a batch costs what the point-by-point reference gives, to the last bit") {
+  // Two frames (the second seen from the global start), one pose far enough off that points
+  // leave the image (the neutral values), a subset for the first frame only.
+  Frames frames = truth_frames();
+  frames.push_back(global_frames().front());
+  lcec::detail::PointSubsets subsets(2);
+  for (int i = 0; i < static_cast<int>(frames[0].size()); i += 3) subsets[0].push_back(i);
+  lcec::Random random(7);
+  std::vector<lcec::Isometry3d> poses{truth(), global_start(), perturbed(truth(), 25.0, Eigen::Vector3d(0.2, 1.0, 0.1), Eigen::Vector3d(0.5, 0.0, 0.0))};
+  for (int k = 0; k < 37; ++k) {
+    const Eigen::Vector3d axis(random.normal(), random.normal(), random.normal()), offset(random.normal(), random.normal(), random.normal());
+    poses.push_back(perturbed(truth(), random.uniform(0.0, 8.0), axis, 0.3 * offset));
+  }
+  const std::vector<double> taus{3.0, 10.0, 20.0};
+  int neutral_points = 0;
+  const std::vector<const lcec::detail::PointSubsets*> choices{nullptr, &subsets};
+  for (const lcec::detail::PointSubsets* chosen : choices) {
+    for (int level = 0; level < 2; ++level) {
+      for (const int power : {1, 2}) {
+        const std::vector<double> costs = lcec::detail::edge_costs(frames, camera(), poses, level, taus, power, chosen);
+        REQUIRE(costs.size() == poses.size() * taus.size());
+        for (std::size_t p = 0; p < poses.size(); ++p) {
+          for (std::size_t k = 0; k < taus.size(); ++k) {
+            CAPTURE(p);
+            CAPTURE(k);
+            const double expected = reference_edge_cost(frames, poses[p], level, taus[k], power, chosen);
+            CHECK(costs[p * taus.size() + k] == expected);
+            CHECK(lcec::detail::edge_cost(frames, camera(), poses[p], level, taus[k], power, chosen) == expected);
+          }
+        }
+      }
+    }
+  }
+  // The far pose does push points out of view, so the neutral branch is exercised.
+  for (std::size_t i = 0; i < frames[0].size(); ++i) {
+    Eigen::Vector2d uv;
+    const Eigen::Vector3d p = poses[2].linear() * frames[0].lidar.points_lidar[i] + poses[2].translation();
+    if (!camera().project(p, uv) || !camera().in_image(uv)) ++neutral_points;
+  }
+  CHECK(neutral_points > 10);
+  // Batches spread over threads: the same costs in pose order, at any thread count, for a count
+  // that is not a multiple of the batch.
+  for (const int threads : {1, 2, 3}) {
+    const std::vector<double> grid =
+        lcec::detail::grid_costs(frames, camera(), poses.size(), [&](std::size_t k) { return poses[k]; }, 1, taus, &subsets, threads);
+    REQUIRE(grid.size() == poses.size() * taus.size());
+    for (std::size_t p = 0; p < poses.size(); ++p) {
+      for (std::size_t k = 0; k < taus.size(); ++k) CHECK(grid[p * taus.size() + k] == reference_edge_cost(frames, poses[p], 1, taus[k], 1, &subsets));
+    }
+  }
 }
 
 TEST_CASE("levelled_edge_view: the guess's heading about LiDAR z, no pitch or roll, at the LiDAR origin") {

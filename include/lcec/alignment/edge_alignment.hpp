@@ -18,7 +18,9 @@
 ///    20 -> 10 -> 5 -> 3 px, steps capped, the camera centre boxed around the start's;
 ///    (4) the hypothesis of lowest cost at the selection tau wins.
 ///  - Every grid cell and hypothesis is independent: they run in parallel and are merged in
-///    index order, so the result is the same at any thread count.
+///    index order, so the result is the same at any thread count. Grid cells are scored in
+///    batches of 32 poses, frame by frame and point by point (detail::edge_costs), so each
+///    frame's distance fields stay in cache; each cell's sum is added in the one-pose order.
 ///  - `EdgeAlignmentTerm` is the same residual for `refine_pose` (pose/gauss_newton.hpp), so
 ///    the joint refinement can add dense edge terms to the reprojection terms.
 
@@ -398,43 +400,82 @@ namespace detail {
 /// Which points of each frame take part (all when `use` is empty for that frame).
 using PointSubsets = std::vector<std::vector<int>>;
 
+/// edge_cost at several poses and taus: costs[p * taus.size() + k] is the cost of poses[p]
+/// at taus[k]. Frame by frame (each frame's distance fields stay in cache while every pose
+/// samples them: the grids' samples over all frames' fields, ~37 MB at KITTI's size, missed
+/// the cache), each pose's sum added in the same order as one pose alone.
+template <class Scalar, class Camera>
+std::vector<double> edge_costs(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const std::vector<Isometry3<Scalar>>& poses,
+                               int level, const std::vector<double>& taus, int power, const PointSubsets* subsets = nullptr) {
+  const std::size_t nt = taus.size();
+  std::vector<double> sums(poses.size() * nt, 0.0);
+  std::size_t n = 0;
+  std::vector<Eigen::Matrix<Scalar, 3, 3>> rotations(poses.size());
+  std::vector<Eigen::Matrix<Scalar, 3, 1>> translations(poses.size());
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    rotations[p] = poses[p].linear();
+    translations[p] = poses[p].translation();
+  }
+  std::vector<double> neutral(32 * nt);
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const EdgeFrame<Scalar>& frame = frames[f];
+    const std::vector<DistanceField>& fields = frame.image.fields[static_cast<std::size_t>(level)];
+    std::fill(neutral.begin(), neutral.end(), -1.0);
+    const std::vector<int>* chosen = subsets != nullptr && !(*subsets)[f].empty() ? &(*subsets)[f] : nullptr;
+    const std::size_t count = chosen != nullptr ? chosen->size() : frame.size();
+    n += count;
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::size_t i = chosen != nullptr ? static_cast<std::size_t>((*chosen)[j]) : j;
+      const int bin = frame.bins[i];
+      for (std::size_t p = 0; p < poses.size(); ++p) {
+        double* sum = sums.data() + p * nt;
+        const Eigen::Matrix<Scalar, 3, 1> point = rotations[p] * frame.lidar.points_lidar[i] + translations[p];
+        Eigen::Matrix<Scalar, 2, 1> uv;
+        double d = 0;
+        if (camera.project(point, uv) &&
+            fields[static_cast<std::size_t>(bin)].sample(static_cast<double>(uv.x()), static_cast<double>(uv.y()), d)) {
+          for (std::size_t k = 0; k < nt; ++k) {
+            const double capped = std::min(d, taus[k]);
+            sum[k] += power == 2 ? capped * capped : capped;
+          }
+        } else {
+          for (std::size_t k = 0; k < nt; ++k) {
+            double& value = neutral[k * 32 + static_cast<std::size_t>(bin)];
+            if (value < 0) value = frame.image.neutral(level, bin, taus[k], power);
+            sum[k] += value;
+          }
+        }
+      }
+    }
+  }
+  for (double& sum : sums) sum = n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+  return sums;
+}
+
 /// Mean of min(DT, tau)^power over the chosen points of all frames at T (neutral value for
 /// points that cannot be seen), at pyramid `level`.
 template <class Scalar, class Camera>
 double edge_cost(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_camera_lidar, int level,
                  double tau, int power, const PointSubsets* subsets = nullptr) {
-  double sum = 0;
-  std::size_t n = 0;
-  const Eigen::Matrix<Scalar, 3, 3> R = T_camera_lidar.linear();
-  const Eigen::Matrix<Scalar, 3, 1> t = T_camera_lidar.translation();
-  for (std::size_t f = 0; f < frames.size(); ++f) {
-    const EdgeFrame<Scalar>& frame = frames[f];
-    std::array<double, 32> neutral{};
-    neutral.fill(-1.0);
-    const auto evaluate = [&](std::size_t i) {
-      const int bin = frame.bins[i];
-      Eigen::Matrix<Scalar, 2, 1> uv;
-      double d = 0;
-      const Eigen::Matrix<Scalar, 3, 1> p = R * frame.lidar.points_lidar[i] + t;
-      if (camera.project(p, uv) &&
-          frame.image.fields[static_cast<std::size_t>(level)][static_cast<std::size_t>(bin)].sample(static_cast<double>(uv.x()),
-                                                                                                    static_cast<double>(uv.y()), d)) {
-        d = std::min(d, tau);
-        sum += power == 2 ? d * d : d;
-      } else {
-        double& value = neutral[static_cast<std::size_t>(bin)];
-        if (value < 0) value = frame.image.neutral(level, bin, tau, power);
-        sum += value;
-      }
-      ++n;
-    };
-    if (subsets != nullptr && !(*subsets)[f].empty()) {
-      for (const int i : (*subsets)[f]) evaluate(static_cast<std::size_t>(i));
-    } else {
-      for (std::size_t i = 0; i < frame.size(); ++i) evaluate(i);
-    }
-  }
-  return n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+  return edge_costs(frames, camera, std::vector<Isometry3<Scalar>>{T_camera_lidar}, level, {tau}, power, subsets).front();
+}
+
+/// Scores poses(k) for k < count at `taus` in batches of frame-major edge_costs spread over
+/// threads: costs[k * taus.size() + j] is pose k's cost at taus[j].
+template <class Scalar, class Camera, class PoseOf>
+std::vector<double> grid_costs(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, std::size_t count, const PoseOf& pose_of, int level,
+                               const std::vector<double>& taus, const PointSubsets* subsets, int num_threads) {
+  constexpr std::size_t kBatch = 64;
+  std::vector<double> costs(count * taus.size());
+  parallel_for((count + kBatch - 1) / kBatch, num_threads, [&](std::size_t batch) {
+    const std::size_t begin = batch * kBatch, end = std::min(count, begin + kBatch);
+    std::vector<Isometry3<Scalar>> poses;
+    poses.reserve(end - begin);
+    for (std::size_t k = begin; k < end; ++k) poses.push_back(pose_of(k));
+    const std::vector<double> batch_costs = edge_costs(frames, camera, poses, level, taus, 1, subsets);
+    std::copy(batch_costs.begin(), batch_costs.end(), costs.begin() + static_cast<std::ptrdiff_t>(begin * taus.size()));
+  });
+  return costs;
 }
 
 /// Geodesic angle (deg) between two rotations: acos((tr(a^T b) - 1) / 2), with tr(a^T b)
@@ -698,15 +739,18 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         }
       }
     }
+    // The grid is scored once at both taus (the samples are shared).
+    std::vector<double> taus{options.rotation_tau_px};
+    if (options.rotation_wide_tau_px > 0) taus.push_back(options.rotation_wide_tau_px);
+    const std::vector<double> rotation_costs = detail::grid_costs(
+        frames, camera, rotations.size(), [&](std::size_t k) { return detail::with_centre<Scalar>(rotations[k], centre_start); },
+        options.rotation_level, taus, far.empty() ? nullptr : &far, options.num_threads);
     std::vector<Mat3> kept;
-    // Scores the grid at `tau` and keeps its best `count` rotations distinct from each other
-    // and from those kept before.
-    const auto keep_best_at = [&](double tau, int count) {
+    // Keeps the best `count` rotations at taus[tau_index], distinct from each other and from
+    // those kept before.
+    const auto keep_best_at = [&](std::size_t tau_index, int count) {
       std::vector<double> rotation_cost(rotations.size());
-      detail::parallel_for(rotations.size(), options.num_threads, [&](std::size_t k) {
-        rotation_cost[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(rotations[k], centre_start), options.rotation_level,
-                                             tau, 1, far.empty() ? nullptr : &far);
-      });
+      for (std::size_t k = 0; k < rotations.size(); ++k) rotation_cost[k] = rotation_costs[k * taus.size() + tau_index];
       std::vector<std::size_t> order(rotations.size());
       for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
       std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rotation_cost[a] < rotation_cost[b]; });
@@ -723,8 +767,8 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         if (kept.size() == limit) break;
       }
     };
-    keep_best_at(options.rotation_tau_px, options.keep_rotations);
-    if (options.rotation_wide_tau_px > 0) keep_best_at(options.rotation_wide_tau_px, options.rotation_wide_keep);
+    keep_best_at(0, options.keep_rotations);
+    if (taus.size() > 1) keep_best_at(1, options.rotation_wide_keep);
 
     // (2) Camera-centre grid per kept rotation.
     const std::vector<double> offsets = detail::grid_steps(options.translation_range_m, options.translation_step_m);
@@ -734,11 +778,10 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         for (const double z : offsets) centres.push_back(centre_start + Vec3(static_cast<Scalar>(x), static_cast<Scalar>(y), static_cast<Scalar>(z)));
       }
     }
-    std::vector<double> grid(kept.size() * centres.size());
-    detail::parallel_for(grid.size(), options.num_threads, [&](std::size_t k) {
-      grid[k] = detail::edge_cost(frames, camera, detail::with_centre<Scalar>(kept[k / centres.size()], centres[k % centres.size()]),
-                                  options.translation_level, options.translation_tau_px, 1);
-    });
+    const std::vector<double> grid = detail::grid_costs(
+        frames, camera, kept.size() * centres.size(),
+        [&](std::size_t k) { return detail::with_centre<Scalar>(kept[k / centres.size()], centres[k % centres.size()]); }, options.translation_level,
+        {options.translation_tau_px}, nullptr, options.num_threads);
     for (std::size_t r = 0; r < kept.size(); ++r) {
       std::vector<std::size_t> cells(centres.size());
       for (std::size_t k = 0; k < cells.size(); ++k) cells[k] = k;

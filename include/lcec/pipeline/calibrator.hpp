@@ -513,7 +513,9 @@ CalibrationResult<Scalar> detail::solve_calibration(const std::vector<Calibratio
         return result;
       }
       T = coarse.T_camera_lidar;
-      report("coarse", -1, "mean edge distance " + std::to_string(coarse.cost) + " px over " + std::to_string(coarse.points) + " points");
+      report("coarse", -1, "mean edge distance " + std::to_string(coarse.cost) + " px over " + std::to_string(coarse.points) + " points; grids " +
+                              std::to_string(coarse.seconds_grids) + " s, " + std::to_string(coarse.hypotheses.size()) + " hypotheses refined in " +
+                              std::to_string(coarse.seconds_refinement) + " s");
     }
   }
   result.T_coarse = T;
