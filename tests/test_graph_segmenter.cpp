@@ -403,7 +403,20 @@ TEST_CASE("felzenszwalb_labels: the same labels with the thread's buffers reused
   }
 }
 
-TEST_CASE("box_downsample averages each block, partial blocks over the pixels they have; block_upsample inverts the blocks") {
+namespace {
+
+/// The label image whose pixel (x, y) takes the label of its block (x / factor, y / factor).
+Image<std::int32_t> upsampled_labels(const Image<std::int32_t>& small, int factor, int width, int height) {
+  Image<std::int32_t> labels(width, height, 1);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) labels(x, y) = small(x / factor, y / factor);
+  }
+  return labels;
+}
+
+}  // namespace
+
+TEST_CASE("box_downsample averages each block, partial blocks over the pixels they have") {
   lcec::Random rng(5);
   for (const int factor : {2, 3}) {
     for (const auto& [w, h] : std::vector<std::pair<int, int>>{{7, 5}, {8, 6}, {1, 1}, {5, 1}}) {
@@ -427,16 +440,40 @@ TEST_CASE("box_downsample averages each block, partial blocks over the pixels th
           }
         }
       }
-      Image<std::int32_t> labels(small.width(), small.height(), 1);
-      for (std::size_t i = 0; i < labels.size(); ++i) labels.data()[i] = static_cast<std::int32_t>(i);
-      const Image<std::int32_t> full = lcec::detail::block_upsample(labels, factor, w, h);
-      REQUIRE(full.width() == w);
-      REQUIRE(full.height() == h);
-      for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) CHECK(full(x, y) == labels(x / factor, y / factor));
+    }
+  }
+}
+
+TEST_CASE("block_upsample of the masks of small labels: the masks of the labels brought to full size, in the same order") {
+  lcec::Random rng(6);
+  int compared = 0;
+  for (const int factor : {2, 3}) {
+    for (const auto& [w, h] : std::vector<std::pair<int, int>>{{37, 23}, {36, 24}, {1, 1}, {5, 1}, {2, 7}}) {
+      for (int trial = 0; trial < 20; ++trial) {
+        CAPTURE(factor);
+        CAPTURE(w);
+        CAPTURE(h);
+        CAPTURE(trial);
+        const int sw = (w + factor - 1) / factor, sh = (h + factor - 1) / factor;
+        // Few labels, so that masks span several blocks and reach the cut edges.
+        Image<std::int32_t> small(sw, sh, 1);
+        const std::uint32_t labels = 1 + rng.below(4);
+        for (std::size_t i = 0; i < small.size(); ++i) small.data()[i] = static_cast<std::int32_t>(rng.below(labels));
+        const std::vector<lcec::Mask> expected = lcec::masks_from_labels(upsampled_labels(small, factor, w, h));
+        const std::vector<lcec::Mask> from_small = lcec::masks_from_labels(small);
+        REQUIRE(from_small.size() == expected.size());
+        for (std::size_t m = 0; m < expected.size(); ++m) {
+          const lcec::Mask up = lcec::detail::block_upsample(from_small[m], factor, w, h);
+          CHECK(up.box == expected[m].box);
+          CHECK(up.bits == expected[m].bits);
+          CHECK(up.area == expected[m].area);
+          CHECK(lcec::detail::block_upsampled_area(from_small[m], factor, w, h) == expected[m].area);
+          ++compared;
+        }
       }
     }
   }
+  CHECK(compared > 300);
 }
 
 TEST_CASE("GraphSegmenter: LiDAR views at lidar_downsample keep the full-size masks of blocky regions; camera images ignore it") {

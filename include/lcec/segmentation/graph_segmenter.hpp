@@ -150,6 +150,7 @@ class DisjointSets {
     return a;
   }
 
+  /// The component's size at a root; at a node joined under another, its size when joined.
   std::int32_t size(std::int32_t root) const noexcept { return nodes_[static_cast<std::size_t>(root)].size; }
   float threshold(std::int32_t root) const noexcept { return nodes_[static_cast<std::size_t>(root)].threshold; }
   void set_threshold(std::int32_t root, float t) noexcept { node(root).threshold = t; }
@@ -186,7 +187,7 @@ struct FelzenszwalbWorkspace {
   std::vector<float> blur_scratch, smooth;
   std::vector<std::uint64_t> keys, sort_buffer;
   std::vector<DisjointSets::Node> nodes;
-  std::vector<std::int32_t> label_of_root;
+  std::vector<std::int32_t> label_of_root, first_root;
 };
 
 inline FelzenszwalbWorkspace& felzenszwalb_workspace() {
@@ -232,14 +233,14 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
   };
 
   // Build the edges as packed keys (weight bits << 32 | edge id).
+  const auto uw = static_cast<std::size_t>(w), uh = static_cast<std::size_t>(h);
   std::vector<std::uint64_t>& keys = workspace.keys;
-  keys.clear();
-  keys.reserve(4 * n);
+  keys.resize((uw - 1) * uh + uw * (uh - 1) + 2 * (uw - 1) * (uh - 1));
+  std::uint64_t* next_key = keys.data();
   auto push = [&](std::size_t p, std::size_t q, std::uint32_t dir) {
     const std::uint64_t id = static_cast<std::uint64_t>(p) * 4u + dir;
-    keys.push_back((static_cast<std::uint64_t>(detail::float_bits(weight(p, q))) << 32) | id);
+    *next_key++ = (static_cast<std::uint64_t>(detail::float_bits(weight(p, q))) << 32) | id;
   };
-  const auto uw = static_cast<std::size_t>(w);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t p = static_cast<std::size_t>(y) * uw + static_cast<std::size_t>(x);
@@ -272,8 +273,16 @@ inline Image<std::int32_t> felzenszwalb_labels(const Image<float>& image, const 
     }
   }
   if (options.min_size > 1) {
+    // Components only grow, and a node's size never exceeds its root's: an edge inside one
+    // component of the first pass, or between two that had min_size pixels, cannot join, so
+    // only the other edges are looked up (the same joins in the same order).
+    std::vector<std::int32_t>& first_root = workspace.first_root;
+    first_root.resize(n);
+    for (std::size_t p = 0; p < n; ++p) first_root[p] = sets.find(static_cast<std::int32_t>(p));
     for (const std::uint64_t key : keys) {
       const auto [p, q] = endpoints(key);
+      const std::int32_t first_a = first_root[static_cast<std::size_t>(p)], first_b = first_root[static_cast<std::size_t>(q)];
+      if (first_a == first_b || (sets.size(first_a) >= options.min_size && sets.size(first_b) >= options.min_size)) continue;
       const std::int32_t a = sets.find(p), b = sets.find(q);
       if (a != b && (sets.size(a) < options.min_size || sets.size(b) < options.min_size)) sets.join(a, b);
     }
@@ -318,17 +327,38 @@ inline Image<float> box_downsample(const Image<float>& image, int factor) {
   return small;
 }
 
-/// Labels of a `width` x `height` image whose pixel (x, y) takes the label of (x / factor,
-/// y / factor) in `small` (the inverse of box_downsample's blocks). Raster order of first
-/// appearance is kept, so the labels stay 0..n-1 in that order.
-inline Image<std::int32_t> block_upsample(const Image<std::int32_t>& small, int factor, int width, int height) {
-  Image<std::int32_t> labels(width, height, 1);
-  for (int y = 0; y < height; ++y) {
-    const std::int32_t* src = small.row(y / factor);
-    std::int32_t* dst = labels.row(y);
-    for (int x = 0; x < width; ++x) dst[x] = src[x / factor];
+/// The area of block_upsample(small, factor, width, height) without building it.
+inline int block_upsampled_area(const Mask& small, int factor, int width, int height) {
+  int area = 0;
+  for (int r = 0; r < small.box.height; ++r) {
+    const int y = small.box.y + r, rows = std::min(factor, height - y * factor);
+    for (int c = 0; c < small.box.width; ++c) {
+      if (small.bits[static_cast<std::size_t>(r) * static_cast<std::size_t>(small.box.width) + static_cast<std::size_t>(c)] == 0) continue;
+      area += rows * std::min(factor, width - (small.box.x + c) * factor);
+    }
   }
-  return labels;
+  return area;
+}
+
+/// The mask of a `width` x `height` image holding the pixels (x, y) whose block (x / factor,
+/// y / factor) is in `small`, a mask of an image box_downsample'd by `factor`; the box covers
+/// the blocks, cut at the image's edge. The masks of a small label image brought up this way
+/// are those of the label image whose every pixel takes its block's label, in the same order.
+inline Mask block_upsample(const Mask& small, int factor, int width, int height) {
+  Mask mask;
+  mask.box.x = small.box.x * factor;
+  mask.box.y = small.box.y * factor;
+  mask.box.width = std::min((small.box.x + small.box.width) * factor, width) - mask.box.x;
+  mask.box.height = std::min((small.box.y + small.box.height) * factor, height) - mask.box.y;
+  const auto bw = static_cast<std::size_t>(mask.box.width);
+  mask.bits.resize(bw * static_cast<std::size_t>(mask.box.height));
+  for (int r = 0; r < mask.box.height; ++r) {
+    const std::uint8_t* src = small.bits.data() + static_cast<std::size_t>(r / factor) * static_cast<std::size_t>(small.box.width);
+    std::uint8_t* dst = mask.bits.data() + static_cast<std::size_t>(r) * bw;
+    for (int c = 0; c < mask.box.width; ++c) dst[c] = src[c / factor];
+  }
+  mask.area = block_upsampled_area(small, factor, width, height);
+  return mask;
 }
 
 }  // namespace detail
@@ -405,22 +435,25 @@ struct GraphSegmenter {
     if (image.empty()) throw InvalidArgument("GraphSegmenter: image is empty");
     const int factor = options.downsample(kind);
     FelzenszwalbOptions felzenszwalb = options.felzenszwalb(kind);
-    Image<std::int32_t> labels;
-    if (factor == 1) {
-      labels = felzenszwalb_labels(image, felzenszwalb);
-    } else {
-      const double area = static_cast<double>(factor) * static_cast<double>(factor);
-      felzenszwalb.scale /= area;
-      felzenszwalb.sigma /= factor;
-      felzenszwalb.min_size = static_cast<int>(std::lround(felzenszwalb.min_size / area));
-      labels = detail::block_upsample(felzenszwalb_labels(detail::box_downsample(image, factor), felzenszwalb), factor, image.width(),
-                                      image.height());
-    }
-    std::vector<Mask> masks = masks_from_labels(labels);
     const double max_area = options.max_area_fraction * static_cast<double>(image.width()) * static_cast<double>(image.height());
-    masks.erase(std::remove_if(masks.begin(), masks.end(),
-                               [&](const Mask& m) { return m.area < options.min_area || static_cast<double>(m.area) > max_area; }),
-                masks.end());
+    const auto kept = [&](int area) { return area >= options.min_area && static_cast<double>(area) <= max_area; };
+    std::vector<Mask> masks;
+    if (factor == 1) {
+      masks = masks_from_labels(felzenszwalb_labels(image, felzenszwalb));
+      masks.erase(std::remove_if(masks.begin(), masks.end(), [&](const Mask& m) { return !kept(m.area); }), masks.end());
+      return masks;
+    }
+    const double block_area = static_cast<double>(factor) * static_cast<double>(factor);
+    felzenszwalb.scale /= block_area;
+    felzenszwalb.sigma /= factor;
+    felzenszwalb.min_size = static_cast<int>(std::lround(felzenszwalb.min_size / block_area));
+    // The masks of the small labels, brought to full size: those of the labels brought to
+    // full size (block_upsample), built only for the masks the area filter keeps.
+    for (const Mask& small : masks_from_labels(felzenszwalb_labels(detail::box_downsample(image, factor), felzenszwalb))) {
+      if (kept(detail::block_upsampled_area(small, factor, image.width(), image.height()))) {
+        masks.push_back(detail::block_upsample(small, factor, image.width(), image.height()));
+      }
+    }
     return masks;
   }
 
