@@ -115,21 +115,21 @@ inline void gaussian_blur(const Image<float>& image, double sigma, std::vector<f
   }
 }
 
-/// Disjoint sets with union by rank, path halving, component sizes and the merge threshold
-/// Int(C) + k/|C| of each root. One 16-byte node per pixel, so a find touches one cache line
-/// per step; the nodes live in the caller's storage.
+/// Disjoint sets with union by size, path halving, component sizes and the merge threshold
+/// Int(C) + k/|C| of each root, in one 12-byte node per pixel. Which root a join keeps does
+/// not change the partition (the caller sets the threshold of the joined root), so the
+/// labels do not depend on the union rule; the nodes live in the caller's storage.
 class DisjointSets {
  public:
   struct Node {
     std::int32_t parent;
     std::int32_t size;
     float threshold;
-    std::int32_t rank;
   };
 
   DisjointSets(std::vector<Node>& storage, std::size_t n, float k) : nodes_(storage) {
     nodes_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) nodes_[i] = Node{static_cast<std::int32_t>(i), 1, k, 0};
+    for (std::size_t i = 0; i < n; ++i) nodes_[i] = Node{static_cast<std::int32_t>(i), 1, k};
   }
 
   std::int32_t find(std::int32_t x) noexcept {
@@ -141,12 +141,11 @@ class DisjointSets {
     return x;
   }
 
-  /// Joins two distinct roots; returns the new root.
+  /// Joins two distinct roots; returns the new root (the larger component's).
   std::int32_t join(std::int32_t a, std::int32_t b) noexcept {
-    if (node(a).rank < node(b).rank) std::swap(a, b);
+    if (node(a).size < node(b).size) std::swap(a, b);
     node(b).parent = a;
     node(a).size += node(b).size;
-    if (node(a).rank == node(b).rank) ++node(a).rank;
     return a;
   }
 
@@ -162,8 +161,10 @@ class DisjointSets {
 
 /// Stable LSD radix sort of packed keys (float weight bits << 32 | edge id) on the upper
 /// 32 bits, `buffer` its scratch; passes whose digit is the same for every key are skipped.
+/// Byte digits: a pass's 256 write positions stay in cache (11-bit digits, one pass fewer,
+/// were ~3 ms slower on a KITTI image's 1.9 M edges).
 inline void radix_sort_upper32(std::vector<std::uint64_t>& keys, std::vector<std::uint64_t>& buffer) {
-  constexpr int kBits = 11;
+  constexpr int kBits = 8;
   constexpr std::size_t kBins = std::size_t{1} << kBits;
   buffer.resize(keys.size());
   std::vector<std::size_t> count(kBins);
