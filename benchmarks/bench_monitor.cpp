@@ -1,7 +1,8 @@
 /// The miscalibration monitor's protocol (issue 13) on the shared KITTI raw and KITTI-360
 /// drives (10 frames each, from ../shared/data or LCEC_DATA_DIR) and the synthetic street
 /// (20 scenes): the truth perturbed by 0.5 deg / 5 cm and by 1 deg / 10 cm about random axes
-/// (`trials` seeds per level, each starting at another frame and cycling through the drive),
+/// (the issue's levels), and by 2 deg / 20 cm and 5 deg / 50 cm (a knocked camera, beyond the
+/// per-frame alignment's 10 px first tau at KITTI's focal length) (`trials` seeds per level, each starting at another frame and cycling through the drive),
 /// the share detected as `drifted` within 10 frames and the mean delay; at the truth, the share
 /// of decided frames called `drifted` (false alarms) over every start; and the time per frame
 /// on one thread of push(cloud, image) in a stream (median and max; edge preparation, the
@@ -92,7 +93,7 @@ void run(const Drive& drive, int trials) {
               "max %.1f ms, of which the alignment and test %.1f ms\n",
               drive.name.c_str(), n, alarms, decided, decided ? 100.0 * alarms / decided : 0.0, push_ms[push_ms.size() / 2], push_ms.back(),
               1e3 * push_s / pushes);
-  for (const auto& [deg, m] : {std::pair{0.5, 0.05}, std::pair{1.0, 0.1}}) {
+  for (const auto& [deg, m] : {std::pair{0.5, 0.05}, std::pair{1.0, 0.1}, std::pair{2.0, 0.2}, std::pair{5.0, 0.5}}) {
     int detected = 0, delay_sum = 0;
     for (int trial = 0; trial < trials; ++trial) {
       lcec::Random random(static_cast<std::uint64_t>(trial) + 1);
