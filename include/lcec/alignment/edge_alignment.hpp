@@ -465,7 +465,7 @@ double edge_cost(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& cam
 template <class Scalar, class Camera, class PoseOf>
 std::vector<double> grid_costs(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, std::size_t count, const PoseOf& pose_of, int level,
                                const std::vector<double>& taus, const PointSubsets* subsets, int num_threads) {
-  constexpr std::size_t kBatch = 64;
+  constexpr std::size_t kBatch = 32;
   std::vector<double> costs(count * taus.size());
   parallel_for((count + kBatch - 1) / kBatch, num_threads, [&](std::size_t batch) {
     const std::size_t begin = batch * kBatch, end = std::min(count, begin + kBatch);
