@@ -438,9 +438,9 @@ TEST_CASE("MiscalibrationMonitor: calibrated at the truth, drifted 1 deg / 10 cm
     CHECK(report.decision == (static_cast<int>(t) + 1 < monitor.options().min_frames ? lcec::MonitorDecision::not_enough_evidence
                                                                                       : lcec::MonitorDecision::calibrated));
   }
-  // The same frames against an extrinsic 1 deg / 10 cm off: drifted, and the window's mean
-  // offset corrects at least a quarter of the rotation's drift along it (measured: 0.31 of
-  // 1 deg; each frame's alignment from 1 deg off sees only part of the way back).
+  // The same frames against an extrinsic 1 deg / 10 cm off: drifted, and the window's joint
+  // alignment corrects most of the rotation's drift along it (measured: 1.10 of it, 0.14 deg
+  // from the way back; the mean of the single frames' offsets came back only 0.31 of it).
   lcec::Random random(11);
   const lcec::Isometry3d wrong = lcec::perturbed_pose(truth, 1.0, 0.1, random);
   monitor.set_extrinsic(wrong);
@@ -450,7 +450,8 @@ TEST_CASE("MiscalibrationMonitor: calibrated at the truth, drifted 1 deg / 10 cm
   INFO(last.reason);
   CHECK(last.decision == lcec::MonitorDecision::drifted);
   const lcec::PoseOffset back = lcec::pose_offset(truth, wrong);
-  CHECK(last.window_mean.rotation_deg.dot(back.rotation_deg) > 0.25 * back.rotation_deg.squaredNorm());
+  CHECK(last.window_offset.rotation_deg.dot(back.rotation_deg) > 0.7 * back.rotation_deg.squaredNorm());
+  CHECK((last.window_offset.rotation_deg - back.rotation_deg).norm() < 0.5);
 }
 
 TEST_CASE("MiscalibrationMonitor: a camera model of another type is watched through its pinhole view, here the camera itself") {

@@ -1,20 +1,21 @@
 #pragma once
 /// \file
 /// Online miscalibration monitor (issue 13; after Levinson & Thrun, RSS 2013, who detect a
-/// drifted extrinsic from the edge objective): per frame, the dense edge alignment of that
-/// frame alone is refined from the current extrinsic, and where it goes is the frame's
-/// evidence. A calibrated rig's frames scatter about zero (each frame's edge minimum has its
-/// own bias); a drifted one's point back towards the truth, consistently. The decision is a
-/// test on the mean offset over the last `window` frames: it must be both large (the practical
-/// thresholds) and significant against the frames' own scatter (z standard errors). The mean
-/// weights each frame by the information its edges carry at its own alignment
-/// (detail::weighted_offsets), so that a frame that pins an axis only weakly adds little
-/// along it.
+/// drifted extrinsic from the edge objective). The evidence is where the dense edge alignment
+/// goes from the current extrinsic: of the last `window` frames together (the window's
+/// offset), and of each frame alone. The decision tests the window's offset: it must be both
+/// large (the practical thresholds) and significant against the single frames' scatter (z
+/// standard errors of their information-weighted mean, detail::weighted_offsets).
+/// Why both: a single frame pins the roll about the optical axis poorly. From 1 deg off, the
+/// street's frames went back about half of the time and doubled the roll the other half, so
+/// the mean of single frames came back only ~0.3 of a drift; the joint alignment of 10
+/// frames comes back 0.8-1.1 of it on KITTI raw and the street (bench_monitor). The single
+/// frames' scatter stays the yardstick: it is wide where the frames disagree, which keeps a
+/// window of a few frames from alarming on its joint minimum's own bias.
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -49,12 +50,14 @@ inline const char* to_string(MonitorDecision decision) noexcept {
 }
 
 struct MonitorOptions {
-  int window = 10;     ///< frames the test looks back over
+  /// Frames the test looks back over. They are kept for their joint alignment: each holds its
+  /// distance fields (8 bins at half resolution, ~3.8 MB a KITTI frame, ~38 MB for 10).
+  int window = 10;
   int min_frames = 3;  ///< usable frames in the window needed for a decision
-  /// Drifted when the window's mean offset exceeds one of these (practical size)...
+  /// Drifted when the window's offset exceeds one of these (practical size)...
   double drift_rotation_deg = 0.3;
   double drift_centre_m = 0.15;
-  /// ...by more than `z` standard errors of the window's scatter (significance).
+  /// ...by more than `z` standard errors of the single frames' scatter (significance).
   double z = 3.0;
   /// Frames with fewer LiDAR edge points are skipped (note says so). KITTI frames keep
   /// 90-150 after the linearity filter.
@@ -106,7 +109,7 @@ struct MonitorReport {
   std::string note;            ///< why it did not
   PoseOffset offset;           ///< where the frame's edges put the extrinsic, from the current one
   int frames_in_window = 0;    ///< usable frames the decision rests on
-  PoseOffset window_mean;      ///< their information-weighted mean offset
+  PoseOffset window_offset;    ///< where their joint edge alignment puts the extrinsic, from the current one
   MonitorDecision decision = MonitorDecision::not_enough_evidence;
   std::string reason;
 };
@@ -133,7 +136,10 @@ class MiscalibrationMonitor {
     }
     T_ = T_camera_lidar;
     view_ = levelled_edge_view(T_, options_.edges.view_heading_step_deg, Eigen::Matrix<Scalar, 3, 1>(options_.lidar_origin.template cast<Scalar>()));
-    window_.clear();
+    frames_.clear();
+    offsets_.clear();
+    information_.clear();
+    window_offset_ = PoseOffset{};
   }
   const Isometry3<Scalar>& extrinsic() const noexcept { return T_; }
 
@@ -168,9 +174,20 @@ class MiscalibrationMonitor {
       const detail::Matrix6d information = detail::edge_information(one, edge_camera_, aligned, options_.edges.tau_schedule_px.back());
       report.used = report.offset.finite() && all_finite(information);
       if (!report.used) report.note = "the frame's alignment is not finite";
-      if (report.used) window_.push_back({report.offset, information});
+      if (report.used) {
+        frames_.push_back(std::move(one.front()));
+        offsets_.push_back(report.offset);
+        information_.push_back(information);
+        if (static_cast<int>(frames_.size()) > options_.window) {
+          frames_.erase(frames_.begin());
+          offsets_.erase(offsets_.begin());
+          information_.erase(information_.begin());
+        }
+        window_offset_ = static_cast<int>(frames_.size()) >= options_.min_frames
+                             ? pose_offset(refine_edge_alignment(frames_, edge_camera_, T_, detail::camera_centre(T_), options_.edges), T_)
+                             : PoseOffset{};
+      }
     }
-    while (static_cast<int>(window_.size()) > options_.window) window_.pop_front();
     decide(report);
     return report;
   }
@@ -202,36 +219,29 @@ class MiscalibrationMonitor {
   }
 
   void decide(MonitorReport& report) const {
-    const int k = static_cast<int>(window_.size());
+    const int k = static_cast<int>(frames_.size());
     report.frames_in_window = k;
     if (k < options_.min_frames) {
       report.decision = MonitorDecision::not_enough_evidence;
       report.reason = std::to_string(k) + " usable frame(s) in the window, a decision needs " + std::to_string(options_.min_frames);
       return;
     }
-    std::vector<PoseOffset> offsets;
-    std::vector<detail::Matrix6d> information;
-    for (const WindowFrame& frame : window_) {
-      offsets.push_back(frame.offset);
-      information.push_back(frame.information);
-    }
-    const detail::WeightedOffsets weighted = detail::weighted_offsets(offsets, information, true);
-    if (!weighted.ok) {
+    const detail::WeightedOffsets weighted = detail::weighted_offsets(offsets_, information_, true);
+    if (!weighted.ok || !window_offset_.finite()) {
       report.decision = MonitorDecision::not_enough_evidence;
       report.reason = "the window's frames do not pin every axis together (singular information)";
       return;
     }
-    const Eigen::Vector3d mean_r = weighted.mean.head<3>(), mean_c = weighted.mean.tail<3>();
-    // Standard errors of the mean along its own direction.
+    const Eigen::Vector3d mean_r = window_offset_.rotation_deg, mean_c = window_offset_.centre_m;
+    // The single frames' standard errors along the window offset's own direction.
     const Eigen::Vector3d dir_r = mean_r.normalized(), dir_c = mean_c.normalized();
     const double se_r = std::sqrt(std::max(0.0, dir_r.dot(weighted.covariance.topLeftCorner<3, 3>() * dir_r)));
     const double se_c = std::sqrt(std::max(0.0, dir_c.dot(weighted.covariance.bottomRightCorner<3, 3>() * dir_c)));
-    report.window_mean.rotation_deg = mean_r;
-    report.window_mean.centre_m = mean_c;
+    report.window_offset = window_offset_;
     const bool rotation = mean_r.norm() > options_.drift_rotation_deg && mean_r.norm() > options_.z * se_r;
     const bool centre = mean_c.norm() > options_.drift_centre_m && mean_c.norm() > options_.z * se_c;
     report.decision = rotation || centre ? MonitorDecision::drifted : MonitorDecision::calibrated;
-    report.reason = "mean offset over " + std::to_string(k) + " frames: " + std::to_string(mean_r.norm()) + " deg (+- " + std::to_string(se_r) + "), " +
+    report.reason = "offset of the joint alignment of " + std::to_string(k) + " frames: " + std::to_string(mean_r.norm()) + " deg (+- " + std::to_string(se_r) + "), " +
                     std::to_string(mean_c.norm()) + " m (+- " + std::to_string(se_c) + ")";
   }
 
@@ -241,11 +251,12 @@ class MiscalibrationMonitor {
   PinholeCamera<Scalar> edge_camera_;
   Isometry3<Scalar> T_ = Isometry3<Scalar>::Identity();
   Isometry3<Scalar> view_ = Isometry3<Scalar>::Identity();
-  struct WindowFrame {
-    PoseOffset offset;
-    detail::Matrix6d information;  // at the frame's own alignment
-  };
-  std::deque<WindowFrame> window_;
+  // The window's usable frames, oldest first, with each one's own offset and its information
+  // there; the three stay in step.
+  std::vector<EdgeFrame<Scalar>> frames_;
+  std::vector<PoseOffset> offsets_;
+  std::vector<detail::Matrix6d> information_;
+  PoseOffset window_offset_;  // of frames_' joint alignment; NaN below min_frames
   Renderer<Scalar> renderer_;  // the LiDAR edge view's buffers, reused frame to frame
 };
 
