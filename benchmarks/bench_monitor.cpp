@@ -4,7 +4,9 @@
 /// (the levels), and by 2 deg / 20 cm and 5 deg / 50 cm (a knocked camera, beyond the
 /// per-frame alignment's 10 px first tau at KITTI's focal length) (`trials` seeds per level, each starting at another frame and cycling through the drive),
 /// the share detected as `drifted` within 10 frames and the mean delay; at the truth, the share
-/// of decided frames called `drifted` (false alarms) over every start; and the time per frame
+/// of decided frames called `drifted` (false alarms) over every start; a knock mid-stream (10
+/// frames at the truth, then the clouds moved by the knock, as a bumped camera sees them: the
+/// share detected within 10 frames after it, the mean delay, and the alarms before it); and the time per frame
 /// on one thread of push(cloud, image) in a stream (median and max; edge preparation, the
 /// frame's alignment and the test), and of the alignment and test alone.
 ///   bench_monitor [trials per level, default 20]
@@ -44,6 +46,37 @@ int detection_delay(const std::vector<lcec::EdgeFrame<double>>& prepared, const 
   lcec::MiscalibrationMonitor<double> monitor(camera, T);
   for (int k = 0; k < frames; ++k) {
     if (monitor.push(prepared[(start + static_cast<std::size_t>(k)) % prepared.size()]).decision == lcec::MonitorDecision::drifted) return k + 1;
+  }
+  return 0;
+}
+
+/// Frames after the knock until the first `drifted` (0 = none within `frames`): `calibrated`
+/// frames at the truth first (their decisions added to `decided_before`, their alarms to
+/// `alarms_before`), then the next `frames`
+/// with every cloud moved by Delta = knocked^-1 truth, so that the truth now sees them wrong
+/// by the knock.
+int knock_delay(const Drive& drive, const std::vector<lcec::EdgeFrame<double>>& prepared, const lcec::MonitorOptions& options,
+                const lcec::Isometry3d& knocked, std::size_t start, int calibrated, int frames, int& decided_before, int& alarms_before,
+                lcec::Renderer<double>& renderer) {
+  lcec::MiscalibrationMonitor<double> monitor(drive.camera, drive.truth, options);
+  const std::size_t n = prepared.size();
+  for (int k = 0; k < calibrated; ++k) {
+    const lcec::MonitorDecision decision = monitor.push(lcec::EdgeFrame<double>(prepared[(start + static_cast<std::size_t>(k)) % n])).decision;
+    decided_before += decision != lcec::MonitorDecision::not_enough_evidence;
+    alarms_before += decision == lcec::MonitorDecision::drifted;
+  }
+  const lcec::Isometry3f delta = (knocked.inverse() * drive.truth).cast<float>();
+  for (int k = 0; k < frames; ++k) {
+    const std::size_t f = (start + static_cast<std::size_t>(calibrated + k)) % n;
+    std::vector<lcec::PointXYZI> moved = drive.clouds[f];
+    for (lcec::PointXYZI& p : moved) {
+      const Eigen::Vector3f q = delta * Eigen::Vector3f(p.x, p.y, p.z);
+      p.x = q.x();
+      p.y = q.y();
+      p.z = q.z();
+    }
+    const lcec::EdgeFrame<double> frame = lcec::prepare_edge_frame(moved, drive.images[f], drive.camera, monitor.view(), options.edges, renderer);
+    if (monitor.push(frame).decision == lcec::MonitorDecision::drifted) return k + 1;
   }
   return 0;
 }
@@ -106,6 +139,22 @@ void run(const Drive& drive, int trials) {
     }
     std::printf("  perturbed %.1f deg / %.2f m: detected within 10 frames in %d of %d trials (%.0f %%), mean delay %.1f frames\n", deg, m, detected,
                 trials, 100.0 * detected / trials, detected ? static_cast<double>(delay_sum) / detected : 0.0);
+  }
+  for (const auto& [deg, m] : {std::pair{0.5, 0.05}, std::pair{1.0, 0.1}, std::pair{2.0, 0.2}}) {
+    int detected = 0, delay_sum = 0, decided_before = 0, alarms_before = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+      lcec::Random random(static_cast<std::uint64_t>(trial) + 1);
+      const lcec::Isometry3d knocked = lcec::perturbed_pose(drive.truth, deg, m, random);
+      const int delay = knock_delay(drive, prepared, options, knocked, static_cast<std::size_t>(trial) % n, 10, 10, decided_before, alarms_before, renderer);
+      if (delay > 0) {
+        ++detected;
+        delay_sum += delay;
+      }
+    }
+    std::printf("  knocked %.1f deg / %.2f m after 10 frames at the truth: detected within 10 frames in %d of %d trials (%.0f %%), mean delay %.1f frames; "
+                "%d of %d decisions before the knock drifted\n",
+                deg, m, detected, trials, 100.0 * detected / trials, detected ? static_cast<double>(delay_sum) / detected : 0.0, alarms_before,
+                decided_before);
   }
 }
 
