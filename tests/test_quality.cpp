@@ -454,6 +454,46 @@ TEST_CASE("MiscalibrationMonitor: calibrated at the truth, drifted 1 deg / 10 cm
   CHECK((last.window_offset.rotation_deg - back.rotation_deg).norm() < 0.5);
 }
 
+TEST_CASE("MiscalibrationMonitor: a knock mid-stream is seen by the window's newer half while the older frames hold the whole window back") {
+  // A street of 12 scenes: 10 fill the default window at the truth, then the camera is
+  // knocked by 1 deg / 10 cm (the clouds move by Delta = knocked^-1 truth, so that the truth
+  // sees them as the knocked extrinsic would).
+  static const lcec::sim::StreetSequence sequence = make_street(12);
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  lcec::MiscalibrationMonitor<double> monitor(sequence.camera, truth);
+  const int window = monitor.options().window;
+  lcec::MonitorReport report;
+  for (int t = 0; t < window; ++t) report = monitor.push(sequence.scenes[static_cast<std::size_t>(t)].cloud, sequence.scenes[static_cast<std::size_t>(t)].image);
+  INFO(report.reason);
+  REQUIRE(report.decision == lcec::MonitorDecision::calibrated);
+  CHECK(report.recent_offset.finite());
+  CHECK(contains(report.reason, "newer half"));
+  lcec::Random random(11);
+  const lcec::Isometry3d knocked = lcec::perturbed_pose(truth, 1.0, 0.1, random);
+  const lcec::Isometry3f delta = (knocked.inverse() * truth).cast<float>();
+  int knocked_frames = 0;
+  while (knocked_frames < window) {
+    const lcec::sim::SimScene& scene = sequence.scenes[static_cast<std::size_t>(window + knocked_frames) % sequence.scenes.size()];
+    std::vector<lcec::PointXYZI> moved = scene.cloud;
+    for (lcec::PointXYZI& p : moved) {
+      const Eigen::Vector3f q = delta * Eigen::Vector3f(p.x, p.y, p.z);
+      p.x = q.x();
+      p.y = q.y();
+      p.z = q.z();
+    }
+    report = monitor.push(moved, scene.image);
+    ++knocked_frames;
+    if (report.decision == lcec::MonitorDecision::drifted) break;
+  }
+  // Measured: drifted at the 3rd knocked frame, the newer half's joint offset 1.10 deg, the
+  // whole window's 0.03 deg (its 7 calibrated frames hold it at the truth).
+  INFO(report.reason);
+  CHECK(report.decision == lcec::MonitorDecision::drifted);
+  CHECK(knocked_frames <= window / 2);
+  CHECK(report.recent_offset.rotation_deg.norm() > monitor.options().drift_rotation_deg);
+  CHECK(report.window_offset.rotation_deg.norm() < monitor.options().drift_rotation_deg);
+}
+
 TEST_CASE("MiscalibrationMonitor: a camera model of another type is watched through its pinhole view, here the camera itself") {
   // The forwarding model's view is the undistorted KITTI-like camera itself (81 deg wide, under
   // the view's 100 deg cap): the monitor must see the frames as the pinhole monitor does.

@@ -5,7 +5,11 @@
 /// goes from the current extrinsic: of the last `window` frames together (the window's
 /// offset), and of each frame alone. The decision tests the window's offset: it must be both
 /// large (the practical thresholds) and significant against the single frames' scatter (z
-/// standard errors of their information-weighted mean, detail::weighted_offsets).
+/// standard errors of their information-weighted mean, detail::weighted_offsets). Once the
+/// window is full, its newer half is tested the same way too, and either test says drifted:
+/// after a knock mid-stream the older, calibrated frames hold the whole window's alignment
+/// until about half of them are gone (bench_monitor, 1 deg knocks: 5-6 frames' delay with the
+/// whole window alone, ~3 with both; the false alarms at the truth were the same).
 /// Why both: a single frame pins the roll about the optical axis poorly. From 1 deg off, the
 /// street's frames went back about half of the time and doubled the roll the other half, so
 /// the mean of single frames came back only ~0.3 of a drift; the joint alignment of 10
@@ -16,6 +20,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -50,8 +55,9 @@ inline const char* to_string(MonitorDecision decision) noexcept {
 }
 
 struct MonitorOptions {
-  /// Frames the test looks back over. They are kept for their joint alignment: each holds its
-  /// distance fields (8 bins at half resolution, ~3.8 MB a KITTI frame, ~38 MB for 10).
+  /// Frames the test looks back over (and, once full, its newer window / 2 as well). They are
+  /// kept for their joint alignment: each holds its distance fields (8 bins at half
+  /// resolution, ~3.8 MB a KITTI frame, ~38 MB for 10).
   int window = 10;
   int min_frames = 3;  ///< usable frames in the window needed for a decision
   /// Drifted when the window's offset exceeds one of these (practical size)...
@@ -110,6 +116,7 @@ struct MonitorReport {
   PoseOffset offset;           ///< where the frame's edges put the extrinsic, from the current one
   int frames_in_window = 0;    ///< usable frames the decision rests on
   PoseOffset window_offset;    ///< where their joint edge alignment puts the extrinsic, from the current one
+  PoseOffset recent_offset;    ///< the same for the window's newer half, once the window is full (NaN before)
   MonitorDecision decision = MonitorDecision::not_enough_evidence;
   std::string reason;
 };
@@ -139,7 +146,7 @@ class MiscalibrationMonitor {
     frames_.clear();
     offsets_.clear();
     information_.clear();
-    window_offset_ = PoseOffset{};
+    window_offset_ = recent_offset_ = PoseOffset{};
   }
   const Isometry3<Scalar>& extrinsic() const noexcept { return T_; }
 
@@ -183,9 +190,7 @@ class MiscalibrationMonitor {
           offsets_.erase(offsets_.begin());
           information_.erase(information_.begin());
         }
-        window_offset_ = static_cast<int>(frames_.size()) >= options_.min_frames
-                             ? pose_offset(refine_edge_alignment(frames_, edge_camera_, T_, detail::camera_centre(T_), options_.edges), T_)
-                             : PoseOffset{};
+        align_windows();
       }
     }
     decide(report);
@@ -218,6 +223,56 @@ class MiscalibrationMonitor {
     }
   }
 
+  // The joint alignments the decision tests: of the whole window (from min_frames frames on)
+  // and, once the window is full, of its newer half (when that has min_frames frames).
+  void align_windows() {
+    const std::size_t k = frames_.size(), half = k / 2;
+    window_offset_ = static_cast<int>(k) >= options_.min_frames ? joint_offset(frames_) : PoseOffset{};
+    recent_offset_ = PoseOffset{};
+    if (static_cast<int>(k) < options_.window || static_cast<int>(half) < options_.min_frames) return;
+    // The newer half moves into a vector of its own for the call and back after it (the
+    // frames' buffers move, no pixel is copied).
+    std::vector<EdgeFrame<Scalar>> recent(std::make_move_iterator(frames_.end() - static_cast<std::ptrdiff_t>(half)), std::make_move_iterator(frames_.end()));
+    const auto put_back = [&] { std::move(recent.begin(), recent.end(), frames_.end() - static_cast<std::ptrdiff_t>(half)); };
+    try {
+      recent_offset_ = joint_offset(recent);
+    } catch (...) {
+      put_back();
+      throw;
+    }
+    put_back();
+  }
+
+  PoseOffset joint_offset(const std::vector<EdgeFrame<Scalar>>& frames) const {
+    return pose_offset(refine_edge_alignment(frames, edge_camera_, T_, detail::camera_centre(T_), options_.edges), T_);
+  }
+
+  // The test of one joint offset against the single frames from `first` on.
+  struct WindowTest {
+    bool ok = false, drifted = false;
+    std::string reason;
+  };
+  WindowTest test_window(std::size_t first, const PoseOffset& joint) const {
+    WindowTest test;
+    const auto from = static_cast<std::ptrdiff_t>(first);
+    const detail::WeightedOffsets weighted = detail::weighted_offsets(std::vector<PoseOffset>(offsets_.begin() + from, offsets_.end()),
+                                                                      std::vector<detail::Matrix6d>(information_.begin() + from, information_.end()), true);
+    if (!weighted.ok || !joint.finite()) {
+      test.reason = !weighted.ok ? "the window's frames do not pin every axis together (singular information)" : "the window's joint alignment is not finite";
+      return test;
+    }
+    const Eigen::Vector3d r = joint.rotation_deg, c = joint.centre_m;
+    // The single frames' standard errors along the joint offset's own direction.
+    const Eigen::Vector3d dir_r = r.normalized(), dir_c = c.normalized();
+    const double se_r = std::sqrt(std::max(0.0, dir_r.dot(weighted.covariance.topLeftCorner<3, 3>() * dir_r)));
+    const double se_c = std::sqrt(std::max(0.0, dir_c.dot(weighted.covariance.bottomRightCorner<3, 3>() * dir_c)));
+    test.ok = true;
+    test.drifted = (r.norm() > options_.drift_rotation_deg && r.norm() > options_.z * se_r) || (c.norm() > options_.drift_centre_m && c.norm() > options_.z * se_c);
+    test.reason = "offset of the joint alignment of " + std::to_string(offsets_.size() - first) + " frames: " + std::to_string(r.norm()) + " deg (+- " +
+                  std::to_string(se_r) + "), " + std::to_string(c.norm()) + " m (+- " + std::to_string(se_c) + ")";
+    return test;
+  }
+
   void decide(MonitorReport& report) const {
     const int k = static_cast<int>(frames_.size());
     report.frames_in_window = k;
@@ -226,23 +281,24 @@ class MiscalibrationMonitor {
       report.reason = std::to_string(k) + " usable frame(s) in the window, a decision needs " + std::to_string(options_.min_frames);
       return;
     }
-    const detail::WeightedOffsets weighted = detail::weighted_offsets(offsets_, information_, true);
-    if (!weighted.ok || !window_offset_.finite()) {
+    const WindowTest whole = test_window(0, window_offset_);
+    if (!whole.ok) {
       report.decision = MonitorDecision::not_enough_evidence;
-      report.reason = "the window's frames do not pin every axis together (singular information)";
+      report.reason = whole.reason;
       return;
     }
-    const Eigen::Vector3d mean_r = window_offset_.rotation_deg, mean_c = window_offset_.centre_m;
-    // The single frames' standard errors along the window offset's own direction.
-    const Eigen::Vector3d dir_r = mean_r.normalized(), dir_c = mean_c.normalized();
-    const double se_r = std::sqrt(std::max(0.0, dir_r.dot(weighted.covariance.topLeftCorner<3, 3>() * dir_r)));
-    const double se_c = std::sqrt(std::max(0.0, dir_c.dot(weighted.covariance.bottomRightCorner<3, 3>() * dir_c)));
     report.window_offset = window_offset_;
-    const bool rotation = mean_r.norm() > options_.drift_rotation_deg && mean_r.norm() > options_.z * se_r;
-    const bool centre = mean_c.norm() > options_.drift_centre_m && mean_c.norm() > options_.z * se_c;
-    report.decision = rotation || centre ? MonitorDecision::drifted : MonitorDecision::calibrated;
-    report.reason = "offset of the joint alignment of " + std::to_string(k) + " frames: " + std::to_string(mean_r.norm()) + " deg (+- " + std::to_string(se_r) + "), " +
-                    std::to_string(mean_c.norm()) + " m (+- " + std::to_string(se_c) + ")";
+    report.recent_offset = recent_offset_;
+    report.reason = whole.reason;
+    bool drifted = whole.drifted;
+    if (recent_offset_.finite()) {
+      const WindowTest recent = test_window(offsets_.size() - offsets_.size() / 2, recent_offset_);
+      if (recent.ok) {
+        drifted = drifted || recent.drifted;
+        report.reason += "; newer half: " + recent.reason;
+      }
+    }
+    report.decision = drifted ? MonitorDecision::drifted : MonitorDecision::calibrated;
   }
 
   Camera camera_;
@@ -257,6 +313,7 @@ class MiscalibrationMonitor {
   std::vector<PoseOffset> offsets_;
   std::vector<detail::Matrix6d> information_;
   PoseOffset window_offset_;  // of frames_' joint alignment; NaN below min_frames
+  PoseOffset recent_offset_;  // of the newer half's, once the window is full; NaN before
   Renderer<Scalar> renderer_;  // the LiDAR edge view's buffers, reused frame to frame
 };
 
