@@ -10,12 +10,13 @@
 /// after a knock mid-stream the older, calibrated frames hold the whole window's alignment
 /// until about half of them are gone (bench_monitor, 1 deg knocks: 5-6 frames' delay with the
 /// whole window alone, ~3 with both; the false alarms at the truth were the same).
-/// Why both: a single frame pins the roll about the optical axis poorly. From 1 deg off, the
-/// street's frames went back about half of the time and doubled the roll the other half, so
-/// the mean of single frames came back only ~0.3 of a drift; the joint alignment of 10
-/// frames comes back 0.8-1.1 of it on KITTI raw and the street (bench_monitor). The single
-/// frames' scatter stays the yardstick: it is wide where the frames disagree, which keeps a
-/// window of a few frames from alarming on its joint minimum's own bias.
+/// Why a joint alignment, and the single frames only as the yardstick: a single frame pins the
+/// roll about the optical axis poorly. From 1 deg off, the street's frames went back about
+/// half of the time and doubled the roll the other half, so the mean of single frames came
+/// back only ~0.3 of a drift; the joint alignment of 10 frames comes back 0.8-1.1 of it on
+/// KITTI raw and the street (10th-90th percentiles over bench_monitor's 1 deg trials). The
+/// single frames' scatter is wide where they disagree, which keeps a window of a few frames
+/// from alarming on its joint minimum's own bias.
 
 #include <Eigen/Core>
 #include <algorithm>
