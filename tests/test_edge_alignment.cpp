@@ -5,11 +5,13 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "lcec/core/camera.hpp"
 #include "lcec/core/error.hpp"
+#include "lcec/core/fisheye.hpp"
 #include "lcec/core/image.hpp"
 #include "lcec/core/metrics.hpp"
 #include "lcec/core/point_traits.hpp"
@@ -245,6 +247,38 @@ TEST_CASE("local edge alignment converges from 1 deg / 10 cm") {
   // scan row inside its rectangle).
   CHECK(error.rotation_deg < 0.08);
   CHECK(error.translation_m < 0.03);
+}
+
+TEST_CASE("refine_edge_alignment: the tau schedule is an angle below schedule_focal_px and pixels above it") {
+  const Frames frames = frames_from(local_start());
+  lcec::EdgeAlignmentOptions options = scene_options();
+  options.global_search = false;
+  const Eigen::Vector3d anchor = lcec::detail::camera_centre(local_start());
+  const auto refine = [&](const lcec::EdgeAlignmentOptions& o) { return lcec::refine_edge_alignment(frames, camera(), local_start(), anchor, o).matrix(); };
+  const auto in_pixels = [&](double scale) {
+    lcec::EdgeAlignmentOptions o = options;
+    o.schedule_focal_px = 0;
+    for (double& tau : o.tau_schedule_px) tau *= scale;
+    return o;
+  };
+  // This scene's camera has f = 400: the default reference (KITTI's 721.5377 px) scales by 400 / 721.5377.
+  CHECK(options.schedule_scale(camera()) == doctest::Approx(400.0 / 721.5377).epsilon(1e-12));
+  // A reference of twice the focal length halves every tau: the same refinement, bit for bit.
+  options.schedule_focal_px = 800.0;
+  CHECK(options.schedule_scale(camera()) == 0.5);
+  const Eigen::Matrix4d halved = refine(options);
+  CHECK(halved == refine(in_pixels(0.5)));
+  CHECK_FALSE(halved == refine(in_pixels(1.0)));  // the scale reaches the refinement
+  // A reference below the focal length, or none, keeps the pixels.
+  options.schedule_focal_px = 200.0;
+  CHECK(options.schedule_scale(camera()) == 1.0);
+  CHECK(refine(options) == refine(in_pixels(1.0)));
+  // Only a PinholeCamera has the focal length it needs.
+  CHECK(options.schedule_scale(lcec::KannalaBrandtCamerad(200.0, 200.0, 399.5, 199.5, 800, 400)) == 1.0);
+  for (const double bad : {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    options.schedule_focal_px = bad;
+    CHECK_THROWS_WITH_AS(options.validate(), doctest::Contains("schedule_focal_px"), lcec::InvalidArgument);
+  }
 }
 
 TEST_CASE("align_edges gives the same result at any thread count") {

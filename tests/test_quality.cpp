@@ -166,6 +166,7 @@ TEST_CASE("assess_quality: the intrinsics check flags a focal length 5 % off, wh
     lcec::EdgeAlignmentOptions local = edges;
     local.global_search = false;
     local.tau_schedule_px = options.edge_tau_schedule_px;
+    local.schedule_focal_px = 0;  // pixels as given, for every probe
     const lcec::Isometry3d refined = lcec::refine_edge_alignment(frames, camera, T, lcec::detail::camera_centre(T), local);
     return lcec::detail::edge_cost(frames, camera, refined, 0, options.edge_tau_schedule_px.back(), 2);
   };

@@ -130,6 +130,14 @@ struct EdgeAlignmentOptions {
 
   // (3) refinement
   std::vector<double> tau_schedule_px{20.0, 10.0, 5.0, 3.0};
+  /// The schedule's taus are pixels of a camera with this focal length (KITTI's, where they
+  /// were chosen): for a pinhole camera with a shorter one, refine_edge_alignment scales them
+  /// by its focal length / this (schedule_scale), so that each tau is the same angle. At the
+  /// pixel taus a wide tau of a short focal length let edges degrees away pull: a 190 deg
+  /// fisheye's 318 px view went from the truth to 2.8 deg of roll (street 4), a rear camera at
+  /// 546 px to 2.6 deg (street 4). Longer focal lengths keep the pixel taus (not measured:
+  /// the shared sets with one have single frames, which fail either way). 0: pixels as given.
+  double schedule_focal_px = 721.5377;
   int iterations_per_tau = 30;
   double max_step_deg = 2.0;
   double max_step_m = 0.2;
@@ -164,6 +172,20 @@ struct EdgeAlignmentOptions {
     for (const double tau : tau_schedule_px) largest = std::max(largest, tau);
     if (global_search) largest = std::max({largest, rotation_tau_px, rotation_wide_tau_px, translation_tau_px});
     return largest;
+  }
+  /// The factor refine_edge_alignment applies to tau_schedule_px for `camera`: min(1, f /
+  /// schedule_focal_px), f = sqrt(fx fy); 1 when schedule_focal_px is 0 or the camera is not
+  /// a PinholeCamera.
+  template <class Camera>
+  double schedule_scale(const Camera& camera) const {
+    if constexpr (detail::is_pinhole_camera<Camera>::value) {
+      if (schedule_focal_px > 0) {
+        const double focal = std::sqrt(static_cast<double>(camera.fx()) * static_cast<double>(camera.fy()));
+        return std::min(1.0, focal / schedule_focal_px);
+      }
+    }
+    (void)camera;
+    return 1.0;
   }
   /// The scale of the coarsest pyramid level (full-resolution pixels per level pixel).
   double coarsest_scale() const { return std::ldexp(1.0, first_level + levels - 1); }
@@ -207,6 +229,9 @@ struct EdgeAlignmentOptions {
     if (rotation_wide_keep < 0) throw InvalidArgument("EdgeAlignmentOptions::rotation_wide_keep must be >= 0");
     if (far_min_points < 1) throw InvalidArgument("EdgeAlignmentOptions::far_min_points must be >= 1");
     if (iterations_per_tau < 0) throw InvalidArgument("EdgeAlignmentOptions::iterations_per_tau must be >= 0");
+    if (!(schedule_focal_px >= 0) || !std::isfinite(schedule_focal_px)) {
+      throw InvalidArgument("EdgeAlignmentOptions::schedule_focal_px must be finite and >= 0");
+    }
     if (tau_schedule_px.empty()) throw InvalidArgument("EdgeAlignmentOptions::tau_schedule_px must not be empty");
     for (const double tau : tau_schedule_px) {
       positive(tau, "tau_schedule_px[]");
@@ -616,7 +641,7 @@ struct EdgeAlignmentResult {
 };
 
 /// Refines T by LM on the truncated squared edge residual at full resolution with tau
-/// following `options.tau_schedule_px`, steps capped at max_step_deg / max_step_m and the
+/// following `options.tau_schedule_px` (times options.schedule_scale(camera)), steps capped at max_step_deg / max_step_m and the
 /// camera centre kept within centre_box_m (per axis) of `centre_anchor`.
 template <class Scalar, class Camera>
 Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_start,
@@ -631,8 +656,9 @@ Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& fr
     const Eigen::Matrix<Scalar, 3, 1> clamped = C.cwiseMax(centre_anchor - box).cwiseMin(centre_anchor + box);
     return detail::with_centre<Scalar>(candidate.linear(), clamped);
   };
-  for (const double tau : options.tau_schedule_px) {
-    const EdgeAlignmentTerm<Scalar, Camera> term(frames, camera, tau);
+  const double tau_scale = options.schedule_scale(camera);
+  for (const double tau_at_schedule_focal : options.tau_schedule_px) {
+    const EdgeAlignmentTerm<Scalar, Camera> term(frames, camera, tau_at_schedule_focal * tau_scale);
     double mu = 1e-3;
     double current = static_cast<double>(term.template cost<double>(T.template cast<double>()));
     for (int iteration = 0; iteration < options.iterations_per_tau; ++iteration) {
