@@ -83,6 +83,9 @@ struct MonitorOptions {
     o.rotation_level = o.translation_level = 0;
     o.global_search = false;
     o.tau_schedule_px = {10.0, 5.0, 3.0};
+    // Pixels for every camera: scaled to KITTI-360's focal length (552 px) the false alarms
+    // there rose from 4.0 to 8.7 % (bench_monitor 20); KITTI's is the reference anyway.
+    o.schedule_focal_px = 0;
     o.iterations_per_tau = 15;
     o.distance_cap_px = o.largest_tau_px() + 2 * o.coarsest_scale();  // the smallest exact cap: 10 + 2 half-resolution pixels
     o.lidar.measure_scan_line_gap = false;  // a calibration's quality report uses it, not the monitor
