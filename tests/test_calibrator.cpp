@@ -187,11 +187,11 @@ TEST_CASE("Calibrator<KannalaBrandtCamera>: the 190 deg fisheye rig, calibrated 
   REQUIRE_MESSAGE(result.ok(), std::string(lcec::to_string(result.status)) << ": " << result.reason);
   const lcec::CalibrationError error = lcec::calibration_error(result.T_camera_lidar, sequence.T_camera_lidar);
   MESSAGE("fisheye, 3 scenes: " << error.rotation_deg << " deg / " << error.translation_m << " m");
-  // Measured 0.32 deg / 0.057 m: three scenes of a camera with 44 % of KITTI's focal length.
+  // Measured 0.37 deg / 0.058 m: three scenes of a camera with 44 % of KITTI's focal length.
   // The bound is the labelled runs' "right" (issue 13); a wrong view mapping costs degrees.
-  // With 10 scenes from no guess (lcec-calibrate --rig fisheye, seeds 3-7) four of five end
-  // 0.095-0.136 deg / 0.028-0.053 m off, as a pinhole rendered at the view directly does
-  // (0.094-0.142 deg / 0.028-0.059 m); the fifth's coarse stage ends 2.9 deg off (unreliable).
+  // With 10 scenes from no guess (lcec-calibrate --rig fisheye, seeds 3-7) all five end
+  // 0.078-0.118 deg / 0.028-0.045 m off, as a pinhole rendered at the view directly does
+  // (0.094-0.142 deg / 0.028-0.059 m).
   CHECK(error.rotation_deg <= 0.5);
   CHECK(error.translation_m <= 0.1);
 }
