@@ -641,8 +641,9 @@ struct EdgeAlignmentResult {
 };
 
 /// Refines T by LM on the truncated squared edge residual at full resolution with tau
-/// following `options.tau_schedule_px` (times options.schedule_scale(camera)), steps capped at max_step_deg / max_step_m and the
-/// camera centre kept within centre_box_m (per axis) of `centre_anchor`.
+/// following `options.tau_schedule_px` times options.schedule_scale(camera), steps capped at
+/// max_step_deg / max_step_m and the camera centre kept within centre_box_m (per axis) of
+/// `centre_anchor`.
 template <class Scalar, class Camera>
 Isometry3<Scalar> refine_edge_alignment(const std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T_start,
                                         const Eigen::Matrix<Scalar, 3, 1>& centre_anchor, const EdgeAlignmentOptions& options) {

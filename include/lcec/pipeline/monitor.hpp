@@ -182,8 +182,8 @@ class MiscalibrationMonitor {
       one.push_back(std::move(frame));
       const Isometry3<Scalar> aligned = refine_edge_alignment(one, edge_camera_, T_, detail::camera_centre(T_), options_.edges);
       report.offset = pose_offset(aligned, T_);
-      const detail::Matrix6d information = detail::edge_information(one, edge_camera_, aligned,
-                                                                                  options_.edges.tau_schedule_px.back() * options_.edges.schedule_scale(edge_camera_));
+      const double last_tau = options_.edges.tau_schedule_px.back() * options_.edges.schedule_scale(edge_camera_);
+      const detail::Matrix6d information = detail::edge_information(one, edge_camera_, aligned, last_tau);
       report.used = report.offset.finite() && all_finite(information);
       if (!report.used) report.note = "the frame's alignment is not finite";
       if (report.used) {

@@ -294,8 +294,9 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   EdgeAlignmentOptions local = edge_options;
   local.global_search = false;
   // Pixels as given, for every camera: the focal probes below then refine and compare their
-  // costs at the same taus, and the thresholds were chosen at these (a fisheye's 318 px view
-  // at the calibration's scaled taus lost the focal contrast: 3 scenes, 0.03 -> 0.0003).
+  // costs at the same taus, and the thresholds were chosen at these (at the calibration's
+  // scaled taus a fisheye's 318 px view lost the focal contrast: 3 scenes, -0.0003 against
+  // the 0.01 threshold).
   local.tau_schedule_px = options.edge_tau_schedule_px;
   local.schedule_focal_px = 0;
   const Eigen::Matrix<Scalar, 3, 1> anchor = detail::camera_centre(T);
