@@ -231,6 +231,66 @@ TEST_CASE("align_edges: the wide-tau rotations add hypotheses to the first set's
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "rotation_wide_keep"));
 }
 
+TEST_CASE("align_edges: with rotation_centre_offset_m each grid rotation scores its lowest cost over seven centres") {
+  // A small grid (5^3 rotations, one tau, one rotation kept): the kept rotation must be the
+  // brute-force argmin of detail::edge_cost over the rotations and the centres, to the bit.
+  lcec::EdgeAlignmentOptions options = scene_options();
+  options.num_threads = 1;
+  options.rotation_range_deg = 4.0;
+  options.rotation_step_deg = 2.0;
+  options.rotation_wide_tau_px = 0;
+  options.keep_rotations = 1;
+  options.translation_range_m = 0.25;
+  options.keep_per_rotation = 1;
+  const lcec::Isometry3<double> start = global_start();
+  const Eigen::Vector3d centre = lcec::camera_centre_in_lidar(start);
+  const std::vector<double> angles = lcec::detail::grid_steps(options.rotation_range_deg, options.rotation_step_deg);
+  REQUIRE(angles.size() == 5);
+  double lowest_at_one_centre = std::numeric_limits<double>::infinity();
+  for (const double offset : {0.0, 0.5}) {
+    CAPTURE(offset);
+    options.rotation_centre_offset_m = offset;
+    std::vector<Eigen::Vector3d> centres{centre};
+    if (offset > 0) {
+      for (int axis = 0; axis < 3; ++axis) {
+        centres.push_back(centre - offset * Eigen::Vector3d::Unit(axis));
+        centres.push_back(centre + offset * Eigen::Vector3d::Unit(axis));
+      }
+    }
+    Eigen::Matrix3d best_rotation = Eigen::Matrix3d::Zero();
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (const double a : angles) {
+      for (const double b : angles) {
+        for (const double c : angles) {
+          const Eigen::Vector3d omega(a * kDeg, b * kDeg, c * kDeg);
+          const Eigen::Matrix3d R = lcec::so3_exp<double>(omega) * start.linear();
+          double cost = std::numeric_limits<double>::infinity();
+          for (const Eigen::Vector3d& C : centres) {
+            cost = std::min(cost, lcec::detail::edge_cost(global_frames(), camera(), lcec::detail::with_centre<double>(R, C), options.rotation_level,
+                                                          options.rotation_tau_px, 1));
+          }
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_rotation = R;
+          }
+        }
+      }
+    }
+    const auto result = lcec::align_edges(global_frames(), camera(), start, options);
+    REQUIRE(result.hypotheses.size() == 2);  // the start and the kept rotation's best centre
+    CHECK(result.hypotheses[1].T_start.linear() == best_rotation);
+    MESSAGE("kept rotation " << lcec::detail::rotation_angle_deg(best_rotation, truth().linear()) << " deg from the truth, cost " << best_cost);
+    if (offset == 0) {
+      lowest_at_one_centre = best_cost;
+    } else {
+      // The start's centre is 1 m from the truth: some rotation scores lower at another centre.
+      CHECK(best_cost < lowest_at_one_centre);
+    }
+  }
+  options.rotation_centre_offset_m = -0.1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "rotation_centre_offset_m"));
+}
+
 TEST_CASE("local edge alignment converges from 1 deg / 10 cm") {
   const Frames frames = frames_from(local_start());
   lcec::EdgeAlignmentOptions options = scene_options();

@@ -94,6 +94,7 @@ TEST_CASE("edge_options_for: the grids and the centre box follow the prior") {
   CHECK(sized.rotation_range_deg == 12.0);
   CHECK(sized.translation_range_m == 2.5);
   CHECK(sized.centre_box_m == 2.5);
+  CHECK(sized.rotation_centre_offset_m == doctest::Approx(2.5 / 3));
   CHECK(sized.rotation_step_deg == base.rotation_step_deg);
   CHECK(sized.translation_step_m == base.translation_step_m);
   CHECK(sized.keep_rotations == 7);

@@ -117,6 +117,14 @@ struct EdgeAlignmentOptions {
   /// as well as 10, for +10-20 % of the coarse stage's time instead of +60-80 %.
   double rotation_wide_tau_px = 20.0;
   int rotation_wide_keep = 3;
+  /// When > 0, the rotation grid is scored at the start's camera centre and at the six
+  /// centres this far from it along the cloud's axes, and each rotation keeps its lowest
+  /// cost. At one centre the grid ranks rotations that trade for the centre's error: on
+  /// KITTI-360 (camera 0.86 m from the cloud's origin, ~100 edge points a frame) every
+  /// rotation kept from the no-guess start was 11-17 deg off and the result 12 deg off. The
+  /// Calibrator sets it to a third of the prior's centre_m (edge_options_for); 0: the start's
+  /// centre only.
+  double rotation_centre_offset_m = 0.0;
 
   // (2) camera-centre grid per kept rotation
   double translation_range_m = 1.0;
@@ -214,6 +222,7 @@ struct EdgeAlignmentOptions {
     positive(selection_tau_px, "selection_tau_px");
     non_negative(view_heading_step_deg, "view_heading_step_deg");
     non_negative(rotation_wide_tau_px, "rotation_wide_tau_px");
+    non_negative(rotation_centre_offset_m, "rotation_centre_offset_m");
     for (const double tau : {rotation_tau_px, rotation_wide_tau_px, translation_tau_px, selection_tau_px}) {
       if (tau > detail::kNeutralMaxPx) {
         throw InvalidArgument("EdgeAlignmentOptions: a tau above " + std::to_string(detail::kNeutralMaxPx) + " px (the neutral value's range)");
@@ -766,12 +775,32 @@ EdgeAlignmentResult<Scalar> align_edges(const std::vector<EdgeFrame<Scalar>>& fr
         }
       }
     }
-    // The grid is scored once at both taus (the samples are shared).
+    // The grid is scored once at both taus (the samples are shared), at every centre.
     std::vector<double> taus{options.rotation_tau_px};
     if (options.rotation_wide_tau_px > 0) taus.push_back(options.rotation_wide_tau_px);
-    const std::vector<double> rotation_costs = detail::grid_costs(
-        frames, camera, rotations.size(), [&](std::size_t k) { return detail::with_centre<Scalar>(rotations[k], centre_start); },
+    std::vector<Vec3> rotation_centres{centre_start};
+    if (options.rotation_centre_offset_m > 0) {
+      for (int axis = 0; axis < 3; ++axis) {
+        for (const Scalar sign : {Scalar(-1), Scalar(1)}) {
+          Vec3 centre = centre_start;
+          centre[axis] += sign * static_cast<Scalar>(options.rotation_centre_offset_m);
+          rotation_centres.push_back(centre);
+        }
+      }
+    }
+    const std::size_t nc = rotation_centres.size();
+    const std::vector<double> costs_per_centre = detail::grid_costs(
+        frames, camera, rotations.size() * nc, [&](std::size_t k) { return detail::with_centre<Scalar>(rotations[k / nc], rotation_centres[k % nc]); },
         options.rotation_level, taus, far.empty() ? nullptr : &far, options.num_threads);
+    std::vector<double> rotation_costs(rotations.size() * taus.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t k = 0; k < rotations.size(); ++k) {
+      for (std::size_t c = 0; c < nc; ++c) {
+        for (std::size_t j = 0; j < taus.size(); ++j) {
+          double& lowest = rotation_costs[k * taus.size() + j];
+          lowest = std::min(lowest, costs_per_centre[(k * nc + c) * taus.size() + j]);
+        }
+      }
+    }
     std::vector<Mat3> kept;
     // Keeps the best `count` rotations at taus[tau_index], distinct from each other and from
     // those kept before.

@@ -74,12 +74,14 @@ struct MountingPrior {
 /// The coarse stage's search ranges sized by the prior: the rotation grid spans
 /// +-rotation_deg about each axis (a cube holding the prior's ball of rotations), the
 /// camera-centre grid +-centre_m about each axis and the LM's centre box the same cube, all
-/// around the prior's camera centre. Steps, taus and counts are kept from `options`.
+/// around the prior's camera centre; the rotation grid is scored at that centre and a third of
+/// centre_m from it along each axis. Steps, taus and counts are kept from `options`.
 inline EdgeAlignmentOptions edge_options_for(const MountingPrior& prior, EdgeAlignmentOptions options) {
   prior.validate();
   options.rotation_range_deg = prior.rotation_deg;
   options.translation_range_m = prior.centre_m;
   options.centre_box_m = prior.centre_m;
+  options.rotation_centre_offset_m = prior.centre_m / 3;
   // Keep the grids within the options' step-count bound (range / step <= 50).
   options.rotation_step_deg = std::max(options.rotation_step_deg, prior.rotation_deg / 50.0);
   options.translation_step_m = std::max(options.translation_step_m, prior.centre_m / 50.0);
