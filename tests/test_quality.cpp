@@ -407,6 +407,62 @@ TEST_CASE("assess_quality: without two independent estimates it says not enough 
   CHECK(none.verdict == lcec::Verdict::not_enough_evidence);
 }
 
+TEST_CASE("assess_quality: the depth check refines the near and the far half of each scene's edges, and fails when their camera centres differ") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  const lcec::EdgeAlignmentOptions edges;
+  lcec::QualityOptions options;
+  const Frames frames = frames_for(sequence.camera);
+  const ScenePoses poses = scattered(truth, 3, 0.05, 0.01, 7);
+  // The twin: split every frame at its median distance from the camera, refine both halves
+  // from the truth as the report's local alignments do, and take the far pose from the near.
+  lcec::EdgeAlignmentOptions local = edges;
+  local.global_search = false;
+  local.tau_schedule_px = options.edge_tau_schedule_px;
+  local.schedule_focal_px = 0;
+  const Vec3 anchor = lcec::detail::camera_centre(truth);
+  Frames near_half, far_half;
+  for (const lcec::EdgeFrame<double>& frame : frames) {
+    std::vector<double> distances;
+    for (const Vec3& p : frame.lidar.points_lidar) distances.push_back((p - anchor).norm());
+    std::vector<double> sorted = distances;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    near_half.push_back(frame);
+    far_half.push_back(frame);
+    for (Frames* half : {&near_half, &far_half}) {
+      half->back().lidar.points_lidar.clear();
+      half->back().bins.clear();
+    }
+    for (std::size_t i = 0; i < distances.size(); ++i) {
+      lcec::EdgeFrame<double>& half = distances[i] < median ? near_half.back() : far_half.back();
+      half.lidar.points_lidar.push_back(frame.lidar.points_lidar[i]);
+      half.bins.push_back(frame.bins[i]);
+    }
+  }
+  const lcec::Isometry3d near_pose = lcec::refine_edge_alignment(near_half, sequence.camera, truth, anchor, local);
+  const lcec::Isometry3d far_pose = lcec::refine_edge_alignment(far_half, sequence.camera, truth, anchor, local);
+  const lcec::PoseOffset expected = lcec::pose_offset(far_pose, near_pose);
+
+  const lcec::QualityReport report = lcec::assess_quality(truth, truth, poses, frames, sequence.camera, edges, options, 1);
+  INFO(report.reason);
+  CHECK(report.verdict == lcec::Verdict::reliable);
+  REQUIRE(report.depth_split.finite());
+  CHECK(report.depth_split.rotation_deg == expected.rotation_deg);
+  CHECK(report.depth_split.centre_m == expected.centre_m);
+  // At the truth of clean data the halves agree far inside the threshold.
+  CHECK(report.depth_split.centre_m.norm() < options.max_depth_split_centre_m / 2);
+  // A threshold below their distance fails the verdict and says why; 0 turns the check off.
+  options.max_depth_split_centre_m = report.depth_split.centre_m.norm() / 2;
+  const lcec::QualityReport strict = lcec::assess_quality(truth, truth, poses, frames, sequence.camera, edges, options, 1);
+  CHECK(strict.verdict == lcec::Verdict::unreliable);
+  CHECK(contains(strict.reason, "the near and far edges' camera centres differ"));
+  options.max_depth_split_centre_m = 0;
+  const lcec::QualityReport off = lcec::assess_quality(truth, truth, poses, frames, sequence.camera, edges, options, 1);
+  CHECK(off.verdict == lcec::Verdict::reliable);
+  CHECK_FALSE(off.depth_split.finite());
+}
+
 TEST_CASE("QualityOptions::validate names the field") {
   lcec::QualityOptions options;
   options.max_sigma_rotation_deg = 0;
@@ -423,6 +479,9 @@ TEST_CASE("QualityOptions::validate names the field") {
   options = {};
   options.focal_probe_scale = 0;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::focal_probe_scale"));
+  options = {};
+  options.max_depth_split_centre_m = -0.1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::max_depth_split_centre_m"));
   CHECK_NOTHROW(lcec::QualityOptions{}.validate());
 }
 

@@ -112,6 +112,16 @@ struct QualityOptions {
   /// multi-scene runs that reached a verdict (alone on 6).
   double focal_probe_scale = 0.02;
   double min_focal_contrast = 0.01;
+  /// The depth check: the joint edge alignment refined from the result with each scene's
+  /// nearer half of the edge points (by distance from the camera) and with the farther half;
+  /// their camera centres must lie within this (m). A focal length off, or a camera centre
+  /// traded for one, fits one depth and not the other. Read off scripts/quality-protocol.sh
+  /// -n 3: KITTI-360 frames 5:10 with the focal length 5 % off ended 0.79 deg / 1.04 m off
+  /// with every other signal passed (focal contrast 0.018: KITTI-360's right runs have
+  /// 0.003-0.008, so that check cannot be tightened there), and the halves 0.35 m apart; the
+  /// right runs of KITTI raw, KITTI-360 and the synthetic street had them 0.03-0.13 m apart.
+  /// 0: no depth check.
+  double max_depth_split_centre_m = 0.25;
 
   void validate() const {
     if (min_independent_estimates < 2) {
@@ -132,6 +142,9 @@ struct QualityOptions {
     for (const double tau : edge_tau_schedule_px) positive(tau, "edge_tau_schedule_px[]");
     if (!(focal_probe_scale > 0 && focal_probe_scale < 0.5)) throw InvalidArgument("QualityOptions::focal_probe_scale must be in (0, 0.5), got " + std::to_string(focal_probe_scale));
     if (!std::isfinite(min_focal_contrast)) throw InvalidArgument("QualityOptions::min_focal_contrast must be finite");
+    if (!(max_depth_split_centre_m >= 0) || !std::isfinite(max_depth_split_centre_m)) {
+      throw InvalidArgument("QualityOptions::max_depth_split_centre_m must be finite and >= 0, got " + std::to_string(max_depth_split_centre_m));
+    }
   }
 };
 
@@ -155,6 +168,9 @@ struct QualityReport {
   /// with the camera's own; NaN when the camera model cannot be scaled or there are no frames.
   double focal_contrast = std::numeric_limits<double>::quiet_NaN();
   PoseOffset coarse_offset;       ///< the coarse stage's pose
+  /// The far-half edge alignment's pose relative to the near-half one's (the depth check;
+  /// NaN when it was off or a half had fewer than 6 points).
+  PoseOffset depth_split;
   /// The median of the scenes' LidarEdges::scan_line_gap_deg (NaN without edge frames).
   double scan_line_gap_deg = std::numeric_limits<double>::quiet_NaN();
 };
@@ -183,6 +199,37 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vec
   if (count == 0) return {Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
   const double n = static_cast<double>(count);
   return {(rotation / n).cwiseSqrt() / std::sqrt(n), (centre / n).cwiseSqrt() / std::sqrt(n)};
+}
+
+/// The depth check of QualityOptions::max_depth_split_centre_m: the edge alignment refined
+/// from T with each frame's points nearer than its median distance from `anchor`, and with
+/// the rest; the far pose relative to the near one (NaN when a half has < 6 points). The
+/// frames lend their distance fields to the halves and get them back.
+template <class Scalar, class Camera>
+PoseOffset depth_split_offset(std::vector<EdgeFrame<Scalar>>& frames, const Camera& camera, const Isometry3<Scalar>& T,
+                              const Eigen::Matrix<Scalar, 3, 1>& anchor, const EdgeAlignmentOptions& options) {
+  std::array<std::vector<EdgeFrame<Scalar>>, 2> halves;  // near, far
+  std::array<std::size_t, 2> points{};
+  for (const EdgeFrame<Scalar>& frame : frames) {
+    std::vector<double> distances;
+    for (const auto& p : frame.lidar.points_lidar) distances.push_back(static_cast<double>((p - anchor).norm()));
+    const double median = median_of(distances);
+    for (std::vector<EdgeFrame<Scalar>>& half : halves) half.emplace_back();
+    for (std::size_t i = 0; i < distances.size(); ++i) {
+      const std::size_t h = distances[i] < median ? 0 : 1;
+      halves[h].back().lidar.points_lidar.push_back(frame.lidar.points_lidar[i]);
+      halves[h].back().bins.push_back(frame.bins[i]);
+      ++points[h];
+    }
+  }
+  if (points[0] < 6 || points[1] < 6) return PoseOffset{};
+  std::array<Isometry3<Scalar>, 2> aligned;
+  for (std::size_t h = 0; h < 2; ++h) {
+    for (std::size_t f = 0; f < frames.size(); ++f) std::swap(halves[h][f].image, frames[f].image);
+    aligned[h] = refine_edge_alignment(halves[h], camera, T, anchor, options);
+    for (std::size_t f = 0; f < frames.size(); ++f) std::swap(halves[h][f].image, frames[f].image);
+  }
+  return pose_offset(aligned[1], aligned[0]);
 }
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -326,6 +373,7 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
     }
     report.scan_line_gap_deg = detail::median_of(std::move(gaps));
     if (!distances.empty()) scan_line_distance = detail::median_of(std::move(distances));
+    if (options.max_depth_split_centre_m > 0) report.depth_split = detail::depth_split_offset(frames, camera, T, anchor, local);
     // One frame per alignment: moved, not copied (a frame holds its distance fields).
     std::vector<std::vector<EdgeFrame<Scalar>>> singles(frames.size());
     for (std::size_t t = 0; t < frames.size(); ++t) singles[t].push_back(std::move(frames[t]));
@@ -388,6 +436,9 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   if (report.edge_shift.finite()) {
     check(report.edge_shift.rotation_deg.norm(), options.max_edge_shift_rotation_deg, "edge alignment from the result moved (deg)");
     check(report.edge_shift.centre_m.norm(), options.max_edge_shift_centre_m, "edge alignment from the result moved (m)");
+  }
+  if (report.depth_split.finite()) {
+    check(report.depth_split.centre_m.norm(), options.max_depth_split_centre_m, "the near and far edges' camera centres differ (m)");
   }
   if (std::isfinite(report.focal_contrast) && !(report.focal_contrast >= options.min_focal_contrast)) {
     std::ostringstream what;
