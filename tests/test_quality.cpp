@@ -109,11 +109,13 @@ TEST_CASE("assess_quality: at the truth with agreeing scenes the verdict is reli
   // On clean synthetic data every check passes with room to spare.
   CHECK(report.edge_shift.rotation_deg.norm() < 0.2);
   CHECK(report.edge_shift.centre_m.norm() < 0.05);
-  // Each sigma is at least the floor and the PnP estimates' RMS offset over sqrt(3), recomputed here.
+  // Each sigma is at least the floor and the PnP estimates' robust RMS offset (1.4826 times the
+  // median absolute offset) over sqrt(3), recomputed here.
   for (int axis = 0; axis < 3; ++axis) {
-    double sum = 0;
-    for (const auto& [ok, pose] : poses) sum += std::pow(lcec::pose_offset(pose, truth).rotation_deg(axis), 2);
-    const double pnp = std::sqrt(sum / 3.0) / std::sqrt(3.0);
+    std::vector<double> magnitudes;
+    for (const auto& [ok, pose] : poses) magnitudes.push_back(std::abs(lcec::pose_offset(pose, truth).rotation_deg(axis)));
+    std::sort(magnitudes.begin(), magnitudes.end());
+    const double pnp = 1.4826 * magnitudes[1] / std::sqrt(3.0);
     CHECK(report.sigma_rotation_deg(axis) >= std::hypot(pnp, options.sigma_floor_rotation_deg) - 1e-12);
     CHECK(report.sigma_rotation_deg(axis) >= options.sigma_floor_rotation_deg);
     CHECK(report.sigma_centre_m(axis) >= options.sigma_floor_centre_m);
@@ -140,6 +142,60 @@ TEST_CASE("assess_quality: scattered scene estimates or a result the edges move 
     CHECK(contains(report.reason, "edge alignment from the result moved"));
     CHECK(report.edge_shift.rotation_deg.norm() > 0.3);
   }
+}
+
+TEST_CASE("assess_quality: one scene whose own PnP failed does not make a result the others agree with unreliable") {
+  const lcec::sim::StreetSequence& sequence = street();
+  const lcec::Isometry3d& truth = sequence.T_camera_lidar;
+  const lcec::QualityOptions options;
+  // Five PnP estimates within 0.02 deg / 5 mm, then the first moved 0.3 m along the cloud's x.
+  ScenePoses poses = scattered(truth, 5, 0.02, 0.005, 11);
+  const Vec3 moved = -poses[0].second.linear().transpose() * poses[0].second.translation() + Vec3(0.3, 0, 0);
+  poses[0].second.translation() = -poses[0].second.linear() * moved;
+  const lcec::QualityReport report =
+      lcec::assess_quality(truth, truth, poses, frames_for(sequence.camera), sequence.camera, lcec::EdgeAlignmentOptions{}, options, 1);
+  INFO(report.reason);
+  REQUIRE(report.scene_pnp[0].finite());
+  CHECK(std::abs(report.scene_pnp[0].centre_m.x() - 0.3) < 0.02);  // 0.3 m plus its own scatter
+  // The plain RMS over sqrt(5) would be about 0.3 / 5 = 0.06 m, above the 0.05 m threshold.
+  int count = 0;
+  const auto plain = lcec::detail::standard_error(report.scene_pnp, count);
+  REQUIRE(count == 5);
+  CHECK(plain.second.x() > options.max_sigma_centre_m);
+  const auto robust = lcec::detail::robust_standard_error(report.scene_pnp, count);
+  CHECK(robust.second.x() < 0.01);
+  CHECK(report.sigma_centre_m.x() < options.max_sigma_centre_m);
+  CHECK(report.verdict == lcec::Verdict::reliable);
+  // Three of five failed is no outlier: the median follows them and the verdict fails.
+  for (std::size_t k = 1; k < 3; ++k) poses[k].second.translation() = -poses[k].second.linear() * moved;
+  const lcec::QualityReport most =
+      lcec::assess_quality(truth, truth, poses, frames_for(sequence.camera), sequence.camera, lcec::EdgeAlignmentOptions{}, options, 1);
+  CHECK(most.verdict == lcec::Verdict::unreliable);
+  CHECK(contains(most.reason, "camera-centre 1-sigma"));
+}
+
+TEST_CASE("robust_standard_error: 1.4826 times the median absolute offset per axis over sqrt(count); NaN offsets skipped") {
+  std::vector<lcec::PoseOffset> offsets(4);
+  const double xs[] = {0.1, -0.3, 0.2, 5.0};
+  for (std::size_t k = 0; k < 3; ++k) {
+    offsets[k].rotation_deg = Vec3(xs[k], 0, 0);
+    offsets[k].centre_m = Vec3(0, xs[k], 0);
+  }
+  int count = 0;
+  const auto [rotation, centre] = lcec::detail::robust_standard_error(offsets, count);
+  CHECK(count == 3);  // the fourth offset is NaN
+  // |0.1|, |0.3|, |0.2|: the median is 0.2.
+  CHECK(rotation.x() == doctest::Approx(1.4826 * 0.2 / std::sqrt(3.0)));
+  CHECK(centre.y() == doctest::Approx(1.4826 * 0.2 / std::sqrt(3.0)));
+  CHECK(rotation.y() == 0.0);
+  offsets[3].rotation_deg = Vec3(xs[3], 0, 0);
+  offsets[3].centre_m = Vec3(0, xs[3], 0);
+  const auto [with_outlier, unused] = lcec::detail::robust_standard_error(offsets, count);
+  CHECK(count == 4);
+  // Rank 2 of 0.1, 0.2, 0.3, 5.0 is 0.3: the 5.0 outlier moves it one rank, not to its size.
+  CHECK(with_outlier.x() == doctest::Approx(1.4826 * 0.3 / 2.0));
+  CHECK_FALSE(lcec::detail::robust_standard_error(std::vector<lcec::PoseOffset>(2), count).first.allFinite());
+  CHECK(count == 0);
 }
 
 /// The pinhole model without the optional with_focal_scale: the intrinsics check is skipped.

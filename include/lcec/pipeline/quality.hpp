@@ -152,8 +152,8 @@ struct QualityReport {
   Verdict verdict = Verdict::not_enough_evidence;
   std::string reason;
   /// Per-axis 1-sigma of the result (axes of PoseOffset), per kind of estimate, the larger
-  /// of the two kinds, with the floor in quadrature. NaN without evidence. PnP: the
-  /// root-mean-square offset of the per-scene poses over sqrt(scenes). Edges: per axis the
+  /// of the two kinds, with the floor in quadrature. NaN without evidence. PnP: 1.4826 times
+  /// the median absolute offset of the per-scene poses over sqrt(scenes). Edges: per axis the
   /// smaller of the same spread and the spread with each scene weighted by the information its
   /// edges carry at its own alignment (detail::information_weighted_error).
   Eigen::Vector3d sigma_rotation_deg = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -199,6 +199,30 @@ inline std::pair<Eigen::Vector3d, Eigen::Vector3d> standard_error(const std::vec
   if (count == 0) return {Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
   const double n = static_cast<double>(count);
   return {(rotation / n).cwiseSqrt() / std::sqrt(n), (centre / n).cwiseSqrt() / std::sqrt(n)};
+}
+
+/// As standard_error, with the root-mean-square taken robustly: 1.4826 times the median
+/// absolute offset per axis (the RMS for normal scatter), so that one scene whose own estimate
+/// failed does not set the sigma of a result that does not follow it.
+inline std::pair<Eigen::Vector3d, Eigen::Vector3d> robust_standard_error(const std::vector<PoseOffset>& offsets, int& count) {
+  std::array<std::vector<double>, 6> magnitudes;
+  count = 0;
+  for (const PoseOffset& o : offsets) {
+    if (!o.finite()) continue;
+    for (int axis = 0; axis < 3; ++axis) {
+      magnitudes[static_cast<std::size_t>(axis)].push_back(std::abs(o.rotation_deg(axis)));
+      magnitudes[static_cast<std::size_t>(axis) + 3].push_back(std::abs(o.centre_m(axis)));
+    }
+    ++count;
+  }
+  if (count == 0) return {Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
+  const double scale = 1.4826 / std::sqrt(static_cast<double>(count));
+  Eigen::Vector3d rotation, centre;
+  for (int axis = 0; axis < 3; ++axis) {
+    rotation(axis) = scale * median_of(magnitudes[static_cast<std::size_t>(axis)]);
+    centre(axis) = scale * median_of(magnitudes[static_cast<std::size_t>(axis) + 3]);
+  }
+  return {rotation, centre};
 }
 
 /// The depth check of QualityOptions::max_depth_split_centre_m: the edge alignment refined
@@ -388,7 +412,13 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   }
 
   int pnp_count = 0, edge_count = 0;
-  const auto [pnp_rotation, pnp_centre] = detail::standard_error(report.scene_pnp, pnp_count);
+  // The PnP estimates' spread robustly. They follow the views DPCM matched at, so their spread
+  // is small on wrong results too (at most 0.044 deg on the labelled runs; on every run whose
+  // sigma failed but two the edges' spread was the larger), and one whose PnP failed is an
+  // outlier, not evidence: on KITTI raw one scene's PnP 0.28 m off along the optical axis,
+  // the other four within 6 mm, made a 0.17 deg / 0.03 m result's camera-centre sigma
+  // 0.056 m (unreliable) where its edges' spread was 0.014 m.
+  const auto [pnp_rotation, pnp_centre] = detail::robust_standard_error(report.scene_pnp, pnp_count);
   // The edge estimates' spread two ways, per axis the smaller. The plain one overstates an
   // axis that single scenes pin only weakly (they wander along it alone: a sideways camera's
   // tilt against its height, 0.35 deg for a 0.11 deg error); the information-weighted one an
