@@ -749,7 +749,7 @@ std::string json_quality(const lcec::QualityReport& q) {
   std::string s = "{\"verdict\": " + json_string(lcec::to_string(q.verdict)) + ", \"reason\": " + json_string(q.reason) +
                   ", \"sigma\": {\"rotation_deg\": " + json_array(q.sigma_rotation_deg) + ", \"centre_m\": " + json_array(q.sigma_centre_m) +
                   "}, \"independent_estimates\": " + std::to_string(q.independent_estimates) + ", \"edge_shift\": " + json_offset(q.edge_shift) + ", \"focal_contrast\": " + json_number(q.focal_contrast) +
-                  ", \"coarse_offset\": " + json_offset(q.coarse_offset) + ", \"depth_split\": " + json_offset(q.depth_split) + ", \"scan_line_gap_deg\": " + json_number(q.scan_line_gap_deg);
+                  ", \"coarse_offset\": " + json_offset(q.coarse_offset) + ", \"depth_split\": " + json_offset(q.depth_split) + ", \"scene_edge_mean\": " + json_offset(q.scene_edge_mean) + ", \"scan_line_gap_deg\": " + json_number(q.scan_line_gap_deg);
   for (const auto& [name, offsets] : {std::pair{"scene_pnp", &q.scene_pnp}, std::pair{"scene_edges", &q.scene_edges}}) {
     s += std::string(", \"") + name + "\": [";
     for (std::size_t k = 0; k < offsets->size(); ++k) s += (k ? ", " : "") + json_offset((*offsets)[k]);

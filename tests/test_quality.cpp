@@ -109,6 +109,8 @@ TEST_CASE("assess_quality: at the truth with agreeing scenes the verdict is reli
   // On clean synthetic data every check passes with room to spare.
   CHECK(report.edge_shift.rotation_deg.norm() < 0.2);
   CHECK(report.edge_shift.centre_m.norm() < 0.05);
+  REQUIRE(report.scene_edge_mean.finite());
+  CHECK(report.scene_edge_mean.rotation_deg.norm() < options.max_scene_edge_mean_deg);
   // Each sigma is at least the floor and the PnP estimates' robust RMS offset (1.4826 times the
   // median absolute offset) over sqrt(3), recomputed here.
   for (int axis = 0; axis < 3; ++axis) {
@@ -141,6 +143,21 @@ TEST_CASE("assess_quality: scattered scene estimates or a result the edges move 
     CHECK(report.verdict == lcec::Verdict::unreliable);
     CHECK(contains(report.reason, "edge alignment from the result moved"));
     CHECK(report.edge_shift.rotation_deg.norm() > 0.3);
+  }
+  SUBCASE("a result 2 deg off in roll, about the optical axis, that each scene refined alone moves back from") {
+    const lcec::Isometry3d rolled = lcec::se3_exp<double>((Eigen::Matrix<double, 6, 1>() << 0, 0, 2.0 * kDeg, 0, 0, 0).finished()) * truth;
+    // Only this check: every other threshold relaxed.
+    lcec::QualityOptions only_mean = options;
+    only_mean.max_edge_shift_rotation_deg = only_mean.max_sigma_rotation_deg = only_mean.max_depth_split_centre_m = 100;
+    only_mean.max_edge_shift_centre_m = only_mean.max_sigma_centre_m = 100;
+    only_mean.min_focal_contrast = -100;
+    const lcec::QualityReport alone =
+        lcec::assess_quality(rolled, rolled, scattered(rolled, 3, 0.02, 0.005, 4), frames_for(sequence.camera), sequence.camera, edges, only_mean, 1);
+    INFO(alone.reason);
+    MESSAGE("mean of the scenes' own alignments: " << alone.scene_edge_mean.rotation_deg.transpose() << " deg");
+    CHECK(alone.scene_edge_mean.rotation_deg.norm() > options.max_scene_edge_mean_deg);
+    CHECK(alone.verdict == lcec::Verdict::unreliable);
+    CHECK(contains(alone.reason, "the scenes' own edge alignments moved from the result on average"));
   }
 }
 
@@ -523,6 +540,9 @@ TEST_CASE("QualityOptions::validate names the field") {
   lcec::QualityOptions options;
   options.max_sigma_rotation_deg = 0;
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::max_sigma_rotation_deg"));
+  options = lcec::QualityOptions{};
+  options.max_scene_edge_mean_deg = -1;
+  CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::max_scene_edge_mean_deg"));
   options = {};
   options.sigma_floor_centre_m = std::nan("");
   CHECK(contains(message_of<lcec::InvalidArgument>([&] { options.validate(); }), "QualityOptions::sigma_floor_centre_m"));

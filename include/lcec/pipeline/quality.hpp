@@ -122,6 +122,13 @@ struct QualityOptions {
   /// right runs of KITTI raw, KITTI-360 and the synthetic street had them 0.03-0.13 m apart.
   /// 0: no depth check.
   double max_depth_split_centre_m = 0.25;
+  /// The per-scene edge alignments (each scene refined alone from the result) must scatter
+  /// about the result: their mean rotation offset at most this (deg). The side rig from
+  /// 10 deg / 1 m (seed 4) ended 2.70 deg / 0.28 m off with every other check passed (its tilt
+  /// against its height: the information-weighted spread hid it), and its ten scenes all moved
+  /// back toward the truth, 0.5-4.6 deg, mean 2.2; on scripts/quality-protocol.sh -n 3 the right
+  /// runs' means were at most 0.68 deg (KITTI-360), the wrong runs' up to 2.18.
+  double max_scene_edge_mean_deg = 1.0;
 
   void validate() const {
     if (min_independent_estimates < 2) {
@@ -134,6 +141,7 @@ struct QualityOptions {
     positive(max_sigma_centre_m, "max_sigma_centre_m");
     positive(max_edge_shift_rotation_deg, "max_edge_shift_rotation_deg");
     positive(max_edge_shift_centre_m, "max_edge_shift_centre_m");
+    positive(max_scene_edge_mean_deg, "max_scene_edge_mean_deg");
     if (!(sigma_floor_rotation_deg >= 0) || !std::isfinite(sigma_floor_rotation_deg)) {
       throw InvalidArgument("QualityOptions::sigma_floor_rotation_deg must be finite and >= 0");
     }
@@ -171,6 +179,8 @@ struct QualityReport {
   /// The far-half edge alignment's pose relative to the near-half one's (the depth check;
   /// NaN when it was off or a half had fewer than 6 points).
   PoseOffset depth_split;
+  /// The plain mean of the finite scene_edges (NaN with none).
+  PoseOffset scene_edge_mean;
   /// The median of the scenes' LidarEdges::scan_line_gap_deg (NaN without edge frames).
   double scan_line_gap_deg = std::numeric_limits<double>::quiet_NaN();
 };
@@ -412,6 +422,17 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   }
 
   int pnp_count = 0, edge_count = 0;
+  {
+    PoseOffset sum{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    int finite = 0;
+    for (const PoseOffset& o : report.scene_edges) {
+      if (!o.finite()) continue;
+      sum.rotation_deg += o.rotation_deg;
+      sum.centre_m += o.centre_m;
+      ++finite;
+    }
+    if (finite > 0) report.scene_edge_mean = PoseOffset{sum.rotation_deg / static_cast<double>(finite), sum.centre_m / static_cast<double>(finite)};
+  }
   // The PnP estimates' spread robustly. They follow the views DPCM matched at, so their spread
   // is small on wrong results too (at most 0.044 deg on the labelled runs; on every run whose
   // sigma failed but two the edges' spread was the larger), and one whose PnP failed is an
@@ -469,6 +490,9 @@ QualityReport assess_quality(const Isometry3<Scalar>& T, const Isometry3<Scalar>
   }
   if (report.depth_split.finite()) {
     check(report.depth_split.centre_m.norm(), options.max_depth_split_centre_m, "the near and far edges' camera centres differ (m)");
+  }
+  if (report.scene_edge_mean.finite()) {
+    check(report.scene_edge_mean.rotation_deg.norm(), options.max_scene_edge_mean_deg, "the scenes' own edge alignments moved from the result on average (deg)");
   }
   if (std::isfinite(report.focal_contrast) && !(report.focal_contrast >= options.min_focal_contrast)) {
     std::ostringstream what;
